@@ -1,0 +1,29 @@
+"""The exceptions giga raises for things a user can fix.
+
+Each carries one sentence naming the file or config key and the fix; the CLI prints it without a
+traceback.
+"""
+
+
+class GigaError(Exception):
+    """Base of every user-facing giga error."""
+
+
+class ConfigError(GigaError):
+    """A config key is missing or has a bad value."""
+
+
+class DatasetError(GigaError):
+    """A dataset folder or file is missing or malformed."""
+
+
+class ComponentUnavailable(GigaError):
+    """A component cannot run on this machine (missing weights, package or CUDA).
+
+    ``fallback`` names the option of the same config group to use instead, when one exists.
+    """
+
+    def __init__(self, reason: str, fallback: str | None = None):
+        super().__init__(reason)
+        self.reason = reason
+        self.fallback = fallback
