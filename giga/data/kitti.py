@@ -1,0 +1,85 @@
+"""KITTI odometry: ``root/sequences/NN/image_{camera}/*.png``, ``calib.txt``, optional ``times.txt``
+and ``root/poses/NN.txt``.
+
+``calib.txt`` holds the rectified projections ``P0:`` .. ``P3:`` (12 numbers each); only the rows in use
+are required. The poses are world_T_cam of the left grey camera 0 (3x4 per line); for another camera
+they are moved onto it with the stereo offset read off its projection matrix. Without ``times.txt``
+the frames are 10 Hz apart.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from giga.data.base import SequenceDataset, SequenceIndex, check_image_sizes, check_same_length, expand, list_images
+from giga.data.calib import make_intrinsics
+from giga.data.tables import calib_matrix, read_calib_rows, read_numbers
+from giga.errors import DatasetError
+
+KITTI_FPS = 10.0
+
+
+def rectified_offset(P_ref: np.ndarray, P_cam: np.ndarray) -> np.ndarray:
+    """ref_T_cam of a camera rectified with the reference one, from their 3x4 projections.
+
+    Rectified cameras share one orientation, ``P = K [I | t]`` with ``x_cam = x_rect + t``, so the
+    offset is the pure translation ``t_ref - t_cam``.
+    """
+    T = np.eye(4)
+    T[:3, 3] = np.linalg.solve(P_ref[:, :3], P_ref[:, 3]) - np.linalg.solve(P_cam[:, :3], P_cam[:, 3])
+    return T
+
+
+def read_kitti_poses(path: Path) -> np.ndarray:
+    """[N, 4, 4] from a KITTI pose file: 12 numbers (a row-major 3x4) per line."""
+    rows = read_numbers(path, 12, "12 numbers (a row-major 3x4 world_T_cam)")
+    poses = np.tile(np.eye(4), (len(rows), 1, 1))
+    poses[:, :3, :] = rows.reshape(-1, 3, 4)
+    return poses
+
+
+class KittiOdometry(SequenceDataset):
+    """One KITTI odometry sequence seen by camera 0 (left grey) or 2 (left colour), or 1/3 (right)."""
+
+    name = "kitti"
+
+    def __init__(self, root, sequence="00", camera: int = 0, start: int = 0, end: int | None = None,
+                 stride: int = 1):
+        self.root = expand(root, "data.root")
+        try:
+            self.sequence = f"{int(sequence):02d}"
+        except ValueError:
+            raise DatasetError(f"data.sequence={sequence!r} is not a KITTI sequence number such as 00 or 06") from None
+        if camera not in (0, 1, 2, 3):
+            raise DatasetError(f"data.camera={camera!r}: KITTI cameras are 0, 1 (grey) and 2, 3 (colour)")
+        self.camera = int(camera)
+        super().__init__(start, end, stride)
+
+    def _index(self) -> SequenceIndex:
+        folder = self.root / "sequences" / self.sequence
+        calib_path = folder / "calib.txt"
+        if not calib_path.is_file():
+            raise DatasetError(f"calibration {calib_path} does not exist: check data.root and data.sequence "
+                               "(every KITTI sequence ships a calib.txt)")
+        calib = read_calib_rows(calib_path)
+        P = calib_matrix(calib, f"P{self.camera}", (3, 4), calib_path)
+        images = [str(p) for p in list_images(folder / f"image_{self.camera}")]
+        intrinsics = make_intrinsics(P[:, :3], check_image_sizes(images), calib_path)
+
+        times_path = folder / "times.txt"
+        if times_path.is_file():
+            timestamps = read_numbers(times_path, 1, "one time in seconds")[:, 0]
+            check_same_length("timestamps", times_path, len(timestamps), len(images))
+        else:
+            timestamps = np.arange(len(images)) / KITTI_FPS
+
+        gt = None
+        poses_path = self.root / "poses" / f"{self.sequence}.txt"
+        if poses_path.is_file():
+            gt = read_kitti_poses(poses_path)
+            check_same_length("ground-truth poses", poses_path, len(gt), len(images))
+            if self.camera != 0:
+                gt = gt @ rectified_offset(calib_matrix(calib, "P0", (3, 4), calib_path), P)
+        return SequenceIndex(images=images, timestamps=timestamps, intrinsics=intrinsics, gt_poses=gt)

@@ -1,0 +1,79 @@
+"""The embedded default sequence: one lap around a procedural city block, with exact ground truth.
+
+It needs no files, so ``giga`` runs out of the box and the tests of tracking, mapping and loop
+closure have data whose poses and depth are exact. The car drives ``step_m`` per frame at 10 Hz
+around a ring road whose length is chosen so that frame ``loop_frame`` is back at the start (0.4 m
+to the left of frame 0, looking the same way), then goes on ``n_frames // 15`` frames so that the
+start is seen again from nearly the same viewpoints: a loop revisit. Frames are rendered on demand
+(see ``giga.data.synthetic_scene``); colour is supersampled 1.5 x 1.5 and averaged, depth is the
+exact z-depth at each pixel centre.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from giga.data.base import SequenceDataset, SequenceIndex
+from giga.data.synthetic_scene import Street
+from giga.errors import DatasetError
+from giga.types import Intrinsics
+
+MIN_PERIMETER_M = 100.0  # shorter sequences drive part of a block of this size instead of a tiny one
+FPS = 10.0
+SUPERSAMPLE = 1.5  # colour samples per pixel side, averaged down: light antialiasing within budget
+
+
+class SyntheticStreet(SequenceDataset):
+    """A seeded street loop rendered by analytic ray casting: RGB, z-depth (0 for sky) and poses."""
+
+    name = "synthetic"
+
+    def __init__(self, n_frames: int = 150, width: int = 480, height: int = 144, seed: int = 0,
+                 step_m: float = 1.0, start: int = 0, end: int | None = None, stride: int = 1):
+        if n_frames < 2 or width < 16 or height < 16 or not step_m > 0:
+            raise DatasetError(f"data: synthetic needs n_frames >= 2, width, height >= 16 and step_m > 0, got "
+                               f"n_frames={n_frames}, {width}x{height}, step_m={step_m}")
+        self.n_frames, self.step_m, self._size = int(n_frames), float(step_m), (int(width), int(height))
+        lap = max(self.n_frames - self.n_frames // 15, math.ceil(MIN_PERIMETER_M / self.step_m))
+        #: The raw frame back at frame 0's place after one lap, or None when the sequence is too short to close.
+        self.loop_frame = lap if lap < self.n_frames else None
+        self.street = Street(lap * self.step_m, int(seed))
+        self._cache: tuple[int, np.ndarray, np.ndarray] | None = None
+        super().__init__(start, end, stride)
+
+    @property
+    def route_length_m(self) -> float:
+        """The length of one lap of the ring road."""
+        return self.street.ring.perimeter
+
+    def _index(self) -> SequenceIndex:
+        w, h = self._size
+        return SequenceIndex(
+            images=[f"synthetic#{i}" for i in range(self.n_frames)],
+            timestamps=np.arange(self.n_frames) / FPS,
+            intrinsics=Intrinsics(0.6 * w, 0.6 * w, (w - 1) / 2, (h - 1) / 2, w, h),
+            gt_poses=self.street.poses(np.arange(self.n_frames) * self.step_m),
+            depths=[f"synthetic#{i}" for i in range(self.n_frames)],
+        )
+
+    def render(self, raw: int) -> tuple[np.ndarray, np.ndarray]:
+        """(RGB [H, W, 3] uint8, z-depth [H, W] float32) of raw frame ``raw``; the last one is cached."""
+        if self._cache is None or self._cache[0] != raw:
+            K, pose = self.intrinsics, self.index.gt_poses[raw]
+            w, h = round(SUPERSAMPLE * K.width), round(SUPERSAMPLE * K.height)
+            sx, sy = w / K.width, h / K.height  # pixel centres of both grids stay aligned
+            fine = Intrinsics(sx * K.fx, sy * K.fy, sx * (K.cx + 0.5) - 0.5, sy * (K.cy + 0.5) - 0.5, w, h)
+            rgb, _ = self.street.render(pose, fine)
+            rgb = cv2.resize(rgb, (K.width, K.height), interpolation=cv2.INTER_AREA)
+            _, depth = self.street.render(pose, K, colour=False)
+            self._cache = (raw, np.clip(rgb * 255.0 + 0.5, 0, 255).astype(np.uint8), depth)
+        return self._cache[1], self._cache[2]
+
+    def _load_image(self, raw: int) -> np.ndarray:
+        return self.render(raw)[0]
+
+    def _load_depth(self, raw: int) -> np.ndarray:
+        return self.render(raw)[1]
