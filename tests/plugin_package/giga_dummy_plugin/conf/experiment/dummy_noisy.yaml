@@ -1,0 +1,4 @@
+# @package _global_
+# An experiment shipped by a plugin.
+defaults:
+  - override /tracker: noisy_gt
