@@ -1,0 +1,1 @@
+# No pose-graph optimisation: keyframe poses stay as tracked.

@@ -1,0 +1,1 @@
+# No depth model: the tracker works in its own monocular scale.

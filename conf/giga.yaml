@@ -1,0 +1,36 @@
+# giga: the GigaSLAM pipeline. Pick components by group: `giga data=kitti tracker=gt map=none`.
+# Groups: data, tracker, depth, map, renderer, loop, backend, logger (+experiment=NAME).
+defaults:
+  - data: synthetic
+  - tracker: gt
+  - depth: gt
+  - map: none
+  - renderer: none
+  - loop: none
+  - backend: none
+  - logger: none
+  - _self_
+
+seed: 0
+
+mapping:
+  window_recent: 4   # recent keyframes optimised with each new keyframe
+  window_random: 2   # plus this many random past keyframes
+
+output:
+  save_map: true     # map.ply when the map can be saved
+  progress: auto     # auto | rich | log | none
+
+eval:
+  alignment: sim3    # ATE alignment: sim3 (monocular default) | se3 | none
+  image_metrics: true
+  lpips: true
+
+hydra:
+  run:
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

@@ -1,0 +1,1 @@
+# No experiment logger (the run folder and console output are always written).

@@ -1,0 +1,7 @@
+# Weights & Biases, offline unless you set mode=online: nothing leaves the machine by default.
+_target_: giga.callbacks.wandb_logger.WandbLogger
+project: giga
+mode: offline
+entity: null
+tags: []
+log_every: 10

@@ -1,0 +1,1 @@
+# No map: tracking-only and ablation runs (no rendering, no image metrics).

@@ -1,0 +1,1 @@
+# No renderer: nothing is rasterised (runs with map=none).

@@ -1,0 +1,27 @@
+"""Callbacks: what watches a run (progress, logs, experiment trackers) without steering it.
+
+They receive the live ``RunResult`` and the newest record; they must not modify either.
+"""
+
+from __future__ import annotations
+
+
+class Callback:
+    """Override the events you need; each is called on the main thread in pipeline order."""
+
+    def on_run_start(self, result) -> None: ...
+
+    def on_frame(self, result, record) -> None: ...
+
+    def on_keyframe(self, result, keyframe) -> None: ...
+
+    def on_loop(self, result, candidate) -> None: ...
+
+    def on_pose_updates(self, result, updates) -> None: ...
+
+    def on_run_end(self, result) -> None: ...
+
+    def on_metrics(self, metrics: dict) -> None:
+        """The final ``metrics.json`` content, after evaluation."""
+
+    def close(self) -> None: ...

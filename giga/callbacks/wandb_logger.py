@@ -1,0 +1,49 @@
+"""``logger=wandb``: Weights & Biases logging, offline unless the user asks for online.
+
+Offline runs land in ``<run dir>/wandb`` and can be uploaded later with ``wandb sync``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from giga.callbacks.base import Callback
+from giga.errors import ComponentUnavailable, ConfigError
+
+
+class WandbLogger(Callback):
+    def __init__(self, project: str = "giga", mode: str = "offline", entity: str | None = None,
+                 tags: list[str] | tuple = (), log_every: int = 10, dir: str | None = None,
+                 config: dict[str, Any] | None = None):
+        if mode not in ("offline", "online", "disabled"):
+            raise ConfigError(f"logger.mode must be offline, online or disabled, got {mode!r}")
+        try:
+            import wandb
+        except ImportError as exc:
+            raise ComponentUnavailable("logger=wandb needs the wandb package: pip install 'giga-slam[wandb]'") from exc
+        self._wandb = wandb
+        self.settings = dict(project=project, mode=mode, entity=entity, tags=list(tags), dir=dir, config=config)
+        self.log_every = max(1, int(log_every))
+        self.run = None
+
+    def on_run_start(self, result) -> None:
+        self.run = self._wandb.init(**self.settings, reinit="finish_previous")
+
+    def on_frame(self, result, record) -> None:
+        n = len(result.frames)
+        if n % self.log_every:
+            return
+        row = {"frames": n, "keyframes": len(result.keyframes), "loops": len(result.loops)}
+        row.update({k: v for k, v in record.diagnostics.items() if isinstance(v, (int, float))})
+        if result.map_stats:
+            row.update({f"map/{k}": v for k, v in result.map_stats[-1].items() if isinstance(v, (int, float))})
+        self.run.log(row, step=n)
+
+    def on_metrics(self, metrics: dict) -> None:
+        if self.run is not None:
+            self.run.summary.update({k: v for k, v in metrics.items() if isinstance(v, (int, float, str))})
+
+    def close(self) -> None:
+        if self.run is not None:
+            self.run.finish()
+            self.run = None

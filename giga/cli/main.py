@@ -1,0 +1,136 @@
+"""``giga``: the Hydra application that runs one sequence (or a sweep with ``-m``).
+
+Plugins are loaded and their config folders handed to Hydra before ``hydra.main`` parses the
+command line, so plugin options are selectable and listed in Hydra's own error messages.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+log = logging.getLogger("giga")
+
+
+def run(cfg: DictConfig) -> dict:
+    """Build everything from ``cfg``, run the sequence, write the run folder; return the metrics."""
+    from hydra.core.hydra_config import HydraConfig
+
+    from giga.build import build_components, check_config, check_requirements, instantiate
+    from giga.callbacks.frame_log import FrameLogCallback
+    from giga.callbacks.progress import ProgressCallback
+    from giga.outputs import write_run
+    from giga.pipeline import Pipeline
+
+    hydra_cfg = HydraConfig.get()
+    run_dir = Path(hydra_cfg.runtime.output_dir)
+    choices = dict(hydra_cfg.runtime.choices)
+    check_config(cfg)
+    dataset = instantiate(cfg.data, "data")
+    components, fallbacks = build_components(cfg, choices, _recompose(hydra_cfg))
+    callbacks = []
+    try:
+        check_requirements(dataset, components, choices)
+        _seed(cfg.seed)
+        callbacks = [ProgressCallback(len(dataset), cfg.output.progress), FrameLogCallback(run_dir / "frames.jsonl")]
+        if cfg.get("logger"):
+            callbacks.append(instantiate(cfg.logger, "logger", dir=str(run_dir)))
+        pipeline = Pipeline(components, callbacks, cfg.mapping.window_recent, cfg.mapping.window_random, cfg.seed)
+        log.info("giga: %d frames of %s -> %s", len(dataset), choices.get("data"), run_dir)
+        for f in fallbacks:
+            log.warning("FALLBACK %s=%s -> %s=%s: %s", f.group, f.requested, f.group, f.used, f.reason)
+        result = pipeline.run(dataset)
+        metrics = write_run(run_dir, result, dataset, components, fallbacks, cfg)
+        for cb in callbacks:
+            cb.on_metrics(metrics)
+    finally:
+        for cb in callbacks:
+            cb.close()
+        components.close()
+        if hasattr(dataset, "close"):
+            dataset.close()
+    _summary(metrics, run_dir)
+    if result.interrupted:
+        raise KeyboardInterrupt
+    if not result.completed:
+        log.error("the run failed (%s); what was computed is in %s", result.error, run_dir)
+        log.debug(result.error_traceback)
+        sys.exit(1)
+    return metrics
+
+
+def _recompose(hydra_cfg):
+    """A function composing the primary config with ``group=option`` swapped in."""
+    from hydra import compose
+
+    task = list(hydra_cfg.overrides.task)
+
+    def recompose(group: str, option: str) -> DictConfig:
+        keep = [o for o in task if not o.lstrip("+~").startswith((f"{group}=", f"{group}."))]
+        return compose(config_name=hydra_cfg.job.config_name, overrides=[*keep, f"{group}={option}"])[group]
+
+    return recompose
+
+
+def _seed(seed: int) -> None:
+    import random
+
+    import numpy as np
+
+    random.seed(seed)
+    np.random.seed(seed)
+    try:
+        import torch
+
+        torch.manual_seed(seed)
+    except ImportError:
+        pass
+
+
+def _summary(metrics: dict, run_dir: Path) -> None:
+    def fmt(v, unit=""):
+        return "n/a" if v is None else (f"{v:.4g}{unit}" if isinstance(v, float) else f"{v}{unit}")
+
+    lines = [
+        f"giga {metrics['status']}: {metrics['n_frames']} frames, {metrics['n_keyframes']} keyframes, "
+        f"{metrics['n_loops']} loops, {fmt(metrics.get('fps'))} frames/s, peak {fmt(metrics.get('peak_rss_mb'))} MB",
+        f"  ATE ({metrics.get('ate_alignment')}) {fmt(metrics.get('ate_rmse_m'), ' m')}   "
+        f"RPE {fmt(metrics.get('rpe_trans_m'), ' m')} / {fmt(metrics.get('rpe_rot_deg'), ' deg')}   "
+        f"KITTI drift {fmt(metrics.get('kitti_t_err_pct'), ' %')}",
+        f"  PSNR {fmt(metrics.get('psnr'), ' dB')}  SSIM {fmt(metrics.get('ssim'))}  LPIPS {fmt(metrics.get('lpips'))}",
+        "  components: " + ", ".join(f"{g}={(c or 'none').rsplit('.', 1)[-1]}"
+                                     for g, c in metrics["components"].items()),
+    ]
+    for group, f in metrics.get("fallbacks", {}).items():
+        lines.append(f"  fallback: {group}={f['requested']} -> {f['used']} ({f['reason']})")
+    if metrics.get("skipped_frames"):
+        lines.append(f"  skipped {metrics['skipped_frames']} unreadable frames (listed in metrics.json)")
+    lines.append(f"  outputs: {run_dir}")
+    print("\n".join(lines), flush=True)
+
+
+def _app(cfg: DictConfig) -> None:
+    from giga.errors import GigaError
+
+    try:
+        run(cfg)
+    except GigaError as exc:
+        log.error("%s", exc)
+        print(f"giga: error: {exc}", file=sys.stderr, flush=True)
+        sys.exit(2)
+
+
+def main() -> None:
+    import hydra
+
+    from giga.plugins.search_path import register_search_path
+
+    register_search_path()
+    hydra.main(version_base="1.3", config_path=None, config_name="giga")(_app)()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,245 @@
+"""The orchestrator: one frame at a time, data flowing one way.
+
+::
+
+    frame -> depth.predict -> tracker.track -> FrameRecord
+      if keyframe: map.insert; backend.add_keyframe; loop.add_keyframe -> backend.add_loop
+                   backend.optimize -> PoseUpdates -> keyframe poses, map.apply_pose_updates
+                   map.optimize(window, renderer)
+      callbacks see every record, keyframe, loop and update
+
+The pipeline owns the keyframes and the poses. A frame's pose is stored relative to its reference
+keyframe, so when the backend moves keyframes every frame follows its own. Components never see
+each other. A failure mid-sequence stops the loop but returns what was computed, for the caller to
+write out.
+"""
+
+from __future__ import annotations
+
+import logging
+import random
+import time
+import traceback
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from giga.callbacks.base import Callback
+from giga.geometry import inverse, is_finite_pose
+from giga.interfaces import Backend, DepthModel, LoopDetector, MapRepresentation, Renderer, Tracker
+from giga.types import Camera, Frame, Keyframe, LoopCandidate, PoseUpdates, TrackingContext
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class Components:
+    """The six components of a run; None where the config group is ``none``."""
+
+    tracker: Tracker
+    depth: DepthModel | None = None
+    map: MapRepresentation | None = None
+    renderer: Renderer | None = None
+    loop: LoopDetector | None = None
+    backend: Backend | None = None
+
+    def items(self) -> list[tuple[str, Any]]:
+        return [(g, getattr(self, g)) for g in ("depth", "tracker", "map", "renderer", "loop", "backend")]
+
+    def describe(self) -> dict[str, str | None]:
+        return {group: (c.describe() if c is not None else None) for group, c in self.items()}
+
+    def close(self) -> None:
+        for group, component in self.items():
+            if component is None:
+                continue
+            try:
+                component.close()
+            except Exception:  # closing must not hide the run's own outcome
+                log.exception("closing %s failed", group)
+
+
+@dataclass(frozen=True)
+class FrameRecord:
+    """What the pipeline keeps of each processed frame."""
+
+    index: int
+    timestamp: float
+    keyframe_id: int  # reference keyframe (the frame's own id when it is a keyframe)
+    is_keyframe: bool
+    ref_T_cam: np.ndarray  # [4, 4] pose relative to the reference keyframe
+    gt_pose: np.ndarray | None
+    tracking_lost: bool
+    diagnostics: dict
+
+
+@dataclass
+class RunResult:
+    """Everything a run produced, complete or not."""
+
+    frames: list[FrameRecord] = field(default_factory=list)
+    keyframes: list[Keyframe] = field(default_factory=list)
+    keyframe_poses: list[np.ndarray] = field(default_factory=list)  # current (optimised) world_T_cam
+    loops: list[LoopCandidate] = field(default_factory=list)
+    map_stats: list[dict] = field(default_factory=list)  # per keyframe, after its mapping step
+    wall_s: float = 0.0
+    error: str | None = None  # set when the run stopped early
+    error_traceback: str | None = None
+    interrupted: bool = False
+
+    @property
+    def completed(self) -> bool:
+        return self.error is None
+
+    def poses(self) -> np.ndarray:
+        """[N, 4, 4] world_T_cam of every processed frame, following optimised keyframes."""
+        if not self.frames:
+            return np.zeros((0, 4, 4))
+        return np.stack([self.keyframe_poses[r.keyframe_id] @ r.ref_T_cam for r in self.frames])
+
+    def timestamps(self) -> np.ndarray:
+        return np.array([r.timestamp for r in self.frames], dtype=np.float64)
+
+    def keyframe_mask(self) -> np.ndarray:
+        return np.array([r.is_keyframe for r in self.frames], dtype=bool)
+
+    def gt_poses(self) -> np.ndarray | None:
+        if not self.frames or any(r.gt_pose is None for r in self.frames):
+            return None
+        return np.stack([r.gt_pose for r in self.frames])
+
+
+class Pipeline:
+    """Runs one sequence through the components. Build once, call ``run`` once."""
+
+    def __init__(
+        self,
+        components: Components,
+        callbacks: Sequence[Callback] = (),
+        window_recent: int = 4,
+        window_random: int = 2,
+        seed: int = 0,
+    ):
+        if window_recent < 1 or window_random < 0:
+            raise ValueError("mapping.window_recent must be >= 1 and mapping.window_random >= 0")
+        self.c = components
+        self.callbacks = list(callbacks)
+        self.window_recent = window_recent
+        self.window_random = window_random
+        self.rng = random.Random(seed)
+
+    def run(self, frames) -> RunResult:
+        """Process every frame of ``frames`` (any iterable of ``Frame``)."""
+        result = RunResult()
+        start = time.perf_counter()
+        self._emit("on_run_start", result)
+        try:
+            for frame in frames:
+                self._step(frame, result)
+        except BaseException as exc:  # keep what was computed; the caller writes it out
+            result.error = f"{type(exc).__name__}: {exc}"
+            result.error_traceback = traceback.format_exc()
+            result.interrupted = not isinstance(exc, Exception)  # Ctrl-C: the caller exits 130
+            log.error("run stopped after %d frames: %s", len(result.frames), result.error)
+        finally:
+            result.wall_s = time.perf_counter() - start
+            self._emit("on_run_end", result)
+        return result
+
+    # -- one frame -------------------------------------------------------------------------
+    def _step(self, frame: Frame, result: RunResult) -> None:
+        depth = self.c.depth.predict(frame) if self.c.depth is not None else None
+        context = self._context(result)
+        track = self.c.tracker.track(frame, depth, context)
+        if not is_finite_pose(track.pose):
+            raise RuntimeError(f"{self.c.tracker.describe()} returned a non-finite pose for frame {frame.index}")
+        is_keyframe = track.is_keyframe or not result.keyframes
+        if is_keyframe:
+            kf = Keyframe(id=len(result.keyframes), frame=frame, pose=track.pose, depth=depth, track=track)
+            result.keyframes.append(kf)
+            result.keyframe_poses.append(track.pose.copy())
+            ref_id, ref_T_cam = kf.id, np.eye(4)
+        else:
+            ref_id = len(result.keyframes) - 1
+            ref_T_cam = inverse(result.keyframe_poses[ref_id]) @ track.pose
+        record = FrameRecord(
+            index=frame.index,
+            timestamp=frame.timestamp,
+            keyframe_id=ref_id,
+            is_keyframe=is_keyframe,
+            ref_T_cam=ref_T_cam,
+            gt_pose=frame.gt_pose,
+            tracking_lost=track.tracking_lost,
+            diagnostics=dict(track.diagnostics),
+        )
+        result.frames.append(record)
+        if is_keyframe:
+            self._keyframe(result.keyframes[-1], result)
+        self._emit("on_frame", result, record)
+
+    def _context(self, result: RunResult) -> TrackingContext:
+        if not result.frames:
+            return TrackingContext(render=self._render_fn())
+        last = result.frames[-1]
+        kf_pose = result.keyframe_poses[-1]
+        return TrackingContext(
+            previous_pose=result.keyframe_poses[last.keyframe_id] @ last.ref_T_cam,
+            keyframe_pose=kf_pose,
+            keyframe_index=result.keyframes[-1].frame.index,
+            render=self._render_fn(),
+        )
+
+    def _render_fn(self):
+        if self.c.map is None or self.c.renderer is None:
+            return None
+        m, r = self.c.map, self.c.renderer
+
+        def render(pose: np.ndarray, intrinsics):
+            camera = Camera(pose, intrinsics)
+            return r.render(m.gaussians_for(camera), camera)
+
+        return render
+
+    # -- one keyframe ----------------------------------------------------------------------
+    def _keyframe(self, kf: Keyframe, result: RunResult) -> None:
+        self._emit("on_keyframe", result, kf)
+        if self.c.map is not None:
+            self.c.map.insert(kf)
+        if self.c.backend is not None:
+            self.c.backend.add_keyframe(kf)
+        if self.c.loop is not None:
+            for candidate in self.c.loop.add_keyframe(kf):
+                result.loops.append(candidate)
+                self._emit("on_loop", result, candidate)
+                if self.c.backend is not None:
+                    self.c.backend.add_loop(candidate)
+        if self.c.backend is not None:
+            updates = self.c.backend.optimize()
+            if updates is not None and len(updates):
+                self._apply(updates, result)
+        if self.c.map is not None and self.c.renderer is not None:
+            losses = self.c.map.optimize(self._window(result), self.c.renderer)
+            result.map_stats.append({"keyframe": kf.id, **(losses or {}), **self.c.map.stats()})
+
+    def _apply(self, updates: PoseUpdates, result: RunResult) -> None:
+        for kf_id, pose in zip(updates.keyframe_ids, updates.new_poses, strict=True):
+            if not is_finite_pose(pose):
+                raise RuntimeError(f"backend returned a non-finite pose for keyframe {kf_id}")
+            result.keyframe_poses[kf_id] = np.array(pose, dtype=np.float64)
+        if self.c.map is not None:
+            self.c.map.apply_pose_updates(updates)
+        self._emit("on_pose_updates", result, updates)
+
+    def _window(self, result: RunResult) -> list[Keyframe]:
+        """The newest keyframes plus a few random older ones, with their current poses."""
+        kfs = result.keyframes
+        recent = list(range(max(0, len(kfs) - self.window_recent), len(kfs)))
+        older = range(0, recent[0])
+        picked = self.rng.sample(older, min(self.window_random, len(older)))
+        return [kfs[i].with_pose(result.keyframe_poses[i]) for i in sorted(picked) + recent]
+
+    def _emit(self, event: str, *args) -> None:
+        for callback in self.callbacks:
+            getattr(callback, event)(*args)

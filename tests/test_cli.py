@@ -1,0 +1,117 @@
+"""The ``giga`` command end to end: the no-argument run, config errors, experiments, sweeps."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+from cli_helpers import SMALL, read_metrics, run_cli
+
+REPO = Path(__file__).resolve().parents[1]
+EXPERIMENTS = sorted(p.stem for p in (REPO / "conf" / "experiment").glob("*.yaml"))
+RUN_FILES = ("trajectory.txt", "trajectory_kitti.txt", "keyframes.txt", "metrics.json", "trajectory.png",
+             "frames.jsonl", ".hydra/config.yaml")
+METRIC_KEYS = ("ate_rmse_m", "ate_alignment", "ate_frames", "rpe_trans_m", "rpe_rot_deg", "kitti_t_err_pct",
+               "kitti_r_err_deg_per_100m", "psnr", "ssim", "lpips", "n_frames", "n_keyframes", "skipped_frames",
+               "wall_s", "fps", "peak_rss_mb", "components")
+
+
+@pytest.mark.slow
+def test_no_argument_run_writes_every_output(tmp_path):
+    start = time.perf_counter()
+    proc = run_cli("giga", cwd=tmp_path)
+    elapsed = time.perf_counter() - start
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    run_dirs = list((tmp_path / "outputs").glob("*/*"))
+    assert len(run_dirs) == 1, "the run folder goes under Hydra's run dir, relative to where giga was started"
+    run_dir = run_dirs[0]
+    for name in RUN_FILES:
+        assert (run_dir / name).is_file(), f"{name} missing from the run folder"
+    metrics = read_metrics(run_dir)
+    for key in METRIC_KEYS:
+        assert key in metrics, f"metrics.json lacks {key}"
+    assert metrics["status"] == "completed" and metrics["n_frames"] > 100
+    assert set(metrics["components"]) == {"depth", "tracker", "map", "renderer", "loop", "backend"}
+    assert "giga completed" in proc.stdout and str(run_dir.name) in proc.stdout
+    assert elapsed < 300, f"giga with no arguments took {elapsed:.0f} s (budget 5 minutes)"
+
+
+def test_gt_tracker_on_synthetic_is_exact(tmp_path):
+    proc = run_cli("giga", *SMALL, f"hydra.run.dir={tmp_path}/run", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    metrics = read_metrics(tmp_path / "run")
+    assert metrics["ate_rmse_m"] < 1e-6 and metrics["ate_alignment"] == "sim3"
+    assert metrics["psnr"] is None and "map" in metrics["image_metrics_note"]
+
+
+def test_unknown_option_lists_the_valid_ones(tmp_path):
+    proc = run_cli("giga", "tracker=nope", cwd=tmp_path)
+    assert proc.returncode != 0
+    err = proc.stderr + proc.stdout
+    assert "Could not find 'tracker/nope'" in err and "Available options" in err and "gt" in err
+    assert not (tmp_path / "outputs").exists() or not any((tmp_path / "outputs").rglob("metrics.json"))
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["data=kitti"], "data.root"),
+        (["data=kitti", "data.root=/nonexistent/kitti"], "/nonexistent/kitti"),
+        (["data.stride=0"], "data.stride"),
+        (["tracker.min_rotation_deg=-1"], "keyframe gate"),
+        (["tracker.no_such_key=1"], "no_such_key"),
+        (["data=kitti", "data.root=/tmp", "depth=gt"], "sequences"),
+    ],
+)
+def test_config_errors_are_one_clear_line(tmp_path, args, needle):
+    proc = run_cli("giga", *args, f"hydra.run.dir={tmp_path}/run", cwd=tmp_path)
+    assert proc.returncode != 0
+    assert needle in proc.stderr, proc.stderr[-2000:]
+    assert "Traceback" not in proc.stderr
+
+
+def test_ground_truth_requirements_are_checked_before_frame_zero(tmp_path, kitti_root):
+    proc = run_cli("giga", "data=kitti", f"data.root={kitti_root}", "data.sequence=06", "depth=gt",
+                   f"hydra.run.dir={tmp_path}/run", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "depth=gt needs gt depth" in proc.stderr
+    assert not (tmp_path / "run" / "frames.jsonl").exists()
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_every_experiment_composes(tmp_path, name):
+    proc = run_cli("giga", "--cfg", "job", f"+experiment={name}", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "tracker:" in proc.stdout
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("launcher", ["basic", "joblib"])
+def test_sweeps(tmp_path, launcher):
+    proc = run_cli("giga", "-m", *SMALL, "tracker.min_translation_m=1.0,3.0", f"hydra/launcher={launcher}",
+                   f"hydra.sweep.dir={tmp_path}/sweep", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    kfs = [read_metrics(tmp_path / "sweep" / str(i))["n_keyframes"] for i in range(2)]
+    assert kfs[0] > kfs[1], "a larger translation gate must give fewer keyframes"
+
+
+@pytest.mark.slow
+def test_kitti_ground_truth_run_on_real_frames(tmp_path, kitti_root):
+    proc = run_cli("giga", "data=kitti", f"data.root={kitti_root}", "data.sequence=06", "tracker=gt", "depth=none",
+                   "map=none", "loop=none", "backend=none", f"hydra.run.dir={tmp_path}/run", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    metrics = read_metrics(tmp_path / "run")
+    assert metrics["n_frames"] == 51
+    assert metrics["ate_rmse_m"] < 1e-6
+    assert metrics["kitti_t_err_pct"] is None, "51 frames of KITTI 06 are shorter than 100 m"
+
+
+@pytest.mark.slow
+def test_wandb_logger_is_offline_by_default(tmp_path):
+    env = {"WANDB_MODE": None, "WANDB_API_KEY": None, "WANDB_SILENT": "true"}
+    proc = run_cli("giga", "logger=wandb", *SMALL, f"hydra.run.dir={tmp_path}/run", cwd=tmp_path, env=env)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    offline = list((tmp_path / "run" / "wandb").glob("offline-run-*"))
+    assert len(offline) == 1, "wandb must write an offline run inside the run folder"
+    assert any(offline[0].rglob("*.wandb"))
