@@ -33,4 +33,5 @@ hydra:
     dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
     subdir: ${hydra.job.num}
   job:
+    name: giga     # the log file is <run dir>/giga.log
     chdir: false

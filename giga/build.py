@@ -85,44 +85,73 @@ def instantiate(node: DictConfig, key: str, **kwargs):
 
 
 def build_components(
-    cfg: DictConfig, choices: dict[str, str], recompose: Callable[[str, str], DictConfig]
+    cfg: DictConfig, choices: dict[str, str], recompose: Callable[[str, str], DictConfig], dataset
 ) -> tuple[Components, list[Fallback]]:
     """Instantiate the six components; follow fallbacks through ``recompose(group, option)``."""
+    have = capabilities(dataset)
     built: dict[str, Any] = {}
     fallbacks: list[Fallback] = []
     for group in GROUPS:
-        node = cfg.get(group)
-        choice = choices.get(group, "?")
-        seen = {choice}
-        while True:
-            if _is_none(node):
-                built[group] = None
-                break
-            try:
-                component = instantiate(node, group)
-            except ComponentUnavailable as exc:
-                if not exc.fallback or exc.fallback in seen:
-                    raise ConfigError(f"{group}={choice} cannot run here: {exc.reason}") from None
-                fallbacks.append(Fallback(group, choice, exc.fallback, exc.reason))
-                log.warning("%s=%s cannot run here (%s): using %s=%s instead", group, choice, exc.reason,
-                            group, exc.fallback)
-                choice = exc.fallback
-                seen.add(choice)
-                node = recompose(group, choice)
-                continue
-            expected = INTERFACES[group]
-            if not isinstance(component, expected):
-                raise ConfigError(f"{group}: {node._target_} is not a {expected.__name__}")
-            built[group] = component
-            break
+        built[group], fallback = _build_group(group, cfg.get(group), choices.get(group, "?"), recompose, have)
+        if fallback is not None:
+            fallbacks.append(fallback)
+            log.warning("%s=%s cannot run here (%s): using %s=%s instead", group, fallback.requested,
+                        fallback.reason, group, fallback.used)
     if built["tracker"] is None:
         raise ConfigError("tracker cannot be none: choose tracker=gt or a real tracker")
     return Components(**built), fallbacks
 
 
+def _build_group(group, node, requested, recompose, have) -> tuple[Any, Fallback | None]:
+    """The component of one group, walking the fallback chain when one is unavailable."""
+    choice, tried, reasons = requested, {requested}, []
+    while True:
+        if _is_none(node):
+            component = None
+            break
+        try:
+            component = instantiate(node, group)
+            break
+        except ComponentUnavailable as exc:
+            reasons.append(exc.reason)
+            for option in exc.fallbacks:
+                if option in tried:
+                    continue
+                tried.add(option)
+                candidate = recompose(group, option)
+                unmet = _unmet(candidate, have)
+                if unmet:
+                    reasons.append(f"{group}={option} skipped: the dataset has no {unmet}")
+                    continue
+                choice, node = option, candidate
+                break
+            else:
+                raise ConfigError(f"{group}={requested} cannot run here: {'; '.join(reasons)}") from None
+    if component is not None and not isinstance(component, INTERFACES[group]):
+        raise ConfigError(f"{group}: {node._target_} is not a {INTERFACES[group].__name__}")
+    fallback = Fallback(group, requested, choice, "; ".join(reasons)) if choice != requested else None
+    return component, fallback
+
+
+def capabilities(dataset) -> dict[str, bool]:
+    return {"gt_poses": dataset.has_gt_poses, "gt_depth": dataset.has_gt_depth}
+
+
+def _unmet(node, have: dict[str, bool]) -> str | None:
+    """The first dataset requirement of the class an option names that ``have`` lacks."""
+    if _is_none(node):
+        return None
+    from hydra.utils import get_class
+
+    for need in getattr(get_class(node._target_), "requires", ()):
+        if not have.get(need, False):
+            return need.replace("_", " ")
+    return None
+
+
 def check_requirements(dataset, components: Components, choices: dict[str, str]) -> None:
     """Components that need ground truth fail now, not at frame 0, when the dataset lacks it."""
-    have = {"gt_poses": dataset.has_gt_poses, "gt_depth": dataset.has_gt_depth}
+    have = capabilities(dataset)
     for group, component in components.items():
         for need in getattr(component, "requires", ()):
             if not have.get(need, False):

@@ -20,10 +20,11 @@ class DatasetError(GigaError):
 class ComponentUnavailable(GigaError):
     """A component cannot run on this machine (missing weights, package or CUDA).
 
-    ``fallback`` names the option of the same config group to use instead, when one exists.
+    ``fallback`` names the options of the same config group to try instead, nearest first; an
+    option whose dataset requirements are not met (``depth=gt`` on KITTI) is passed over.
     """
 
-    def __init__(self, reason: str, fallback: str | None = None):
+    def __init__(self, reason: str, fallback: str | tuple[str, ...] | list[str] | None = None):
         super().__init__(reason)
         self.reason = reason
-        self.fallback = fallback
+        self.fallbacks: tuple[str, ...] = (fallback,) if isinstance(fallback, str) else tuple(fallback or ())

@@ -74,3 +74,12 @@ def test_autoload_can_be_disabled(tmp_path, plugin_env):
     env["GIGA_PLUGINS"] = "dummy"
     listing = json.loads(run_cli("giga-plugins", "--json", cwd=tmp_path, env=env).stdout)
     assert set(listing["plugins"]) == {"builtin", "dummy"} and not listing["failed"]
+
+
+def test_fallback_chain_skips_options_the_dataset_cannot_serve(tmp_path, plugin_env, kitti_root):
+    proc = run_cli("giga", "depth=needs_cuda", "data=kitti", f"data.root={kitti_root}", "data.sequence=06",
+                   "data.end=5", f"hydra.run.dir={tmp_path}/run", cwd=tmp_path, env=plugin_env)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    fallback = read_metrics(tmp_path / "run")["fallbacks"]["depth"]
+    assert fallback["used"] == "none" and "depth=gt skipped" in fallback["reason"]
+    assert read_metrics(tmp_path / "run")["components"]["depth"] is None

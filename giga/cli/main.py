@@ -30,7 +30,7 @@ def run(cfg: DictConfig) -> dict:
     choices = dict(hydra_cfg.runtime.choices)
     check_config(cfg)
     dataset = instantiate(cfg.data, "data")
-    components, fallbacks = build_components(cfg, choices, _recompose(hydra_cfg))
+    components, fallbacks = build_components(cfg, choices, _recompose(hydra_cfg), dataset)
     callbacks = []
     try:
         check_requirements(dataset, components, choices)

@@ -23,10 +23,10 @@ class NoisyGroundTruthTracker(Tracker):
 
 
 class NeedsCudaDepth(DepthModel):
-    """Always unavailable here: its fallback is the dataset's depth."""
+    """Always unavailable here: falls back to the dataset's depth, else to none."""
 
     def __init__(self):
-        raise ComponentUnavailable("this depth model needs CUDA, and there is none", fallback="gt")
+        raise ComponentUnavailable("this depth model needs CUDA, and there is none", fallback=("gt", "none"))
 
     def predict(self, frame):  # never reached
         raise AssertionError
