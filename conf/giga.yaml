@@ -12,6 +12,7 @@ defaults:
   - _self_
 
 seed: 0
+device: auto       # torch device of every network: auto (CUDA when present) | cpu | cuda:N
 
 mapping:
   window_recent: 4   # recent keyframes optimised with each new keyframe

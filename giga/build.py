@@ -77,6 +77,8 @@ def instantiate(node: DictConfig, key: str, **kwargs):
         return hydra_instantiate(node, **kwargs)
     except InstantiationException as exc:
         cause = exc.__cause__
+        while isinstance(cause, InstantiationException):  # nested configs (tracker/features) wrap twice
+            cause = cause.__cause__
         if isinstance(cause, GigaError):
             raise cause from None
         if isinstance(cause, TypeError):  # unknown or missing constructor argument
