@@ -26,6 +26,8 @@ eval:
   alignment: sim3    # ATE alignment: sim3 (monocular default) | se3 | none
   image_metrics: true
   lpips: true
+  render_width: 480  # views are rendered this wide and upsampled bicubically for the metrics (paper)
+  heldout_every: 5   # every 5th non-keyframe is kept as a novel view for psnr_novel etc.
 
 hydra:
   run:

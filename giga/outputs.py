@@ -50,7 +50,7 @@ def write_run(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dic
     if n:
         write_trajectories(run_dir, result.timestamps(), result.poses(), result.keyframe_mask(), result.gt_poses())
     if cfg.eval.image_metrics:
-        metrics.update(_image_metrics(result, components, cfg))
+        metrics.update(_image_metrics(result, components, cfg, run_dir / "renders"))
     if components.map is not None and cfg.output.save_map and n:
         metrics["map_file"] = _save_map(components.map, run_dir)
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2))
@@ -59,10 +59,11 @@ def write_run(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dic
     return metrics
 
 
-def _image_metrics(result, components, cfg) -> dict:
+def _image_metrics(result, components, cfg, renders_dir: Path) -> dict:
     try:
         return evaluate_views(components.map, components.renderer, result.keyframes, result.keyframe_poses,
-                              use_lpips=cfg.eval.lpips)
+                              result.heldout_views(), render_width=cfg.eval.render_width,
+                              use_lpips=cfg.eval.lpips, save_dir=renders_dir)
     except Exception as exc:  # evaluation must not lose the trajectory
         log.exception("image evaluation failed")
         return {"psnr": None, "ssim": None, "lpips": None, "image_metrics_note": f"failed: {exc}"}

@@ -84,6 +84,7 @@ class RunResult:
     keyframe_poses: list[np.ndarray] = field(default_factory=list)  # current (optimised) world_T_cam
     loops: list[LoopCandidate] = field(default_factory=list)
     map_stats: list[dict] = field(default_factory=list)  # per keyframe, after its mapping step
+    heldout: list[tuple[Frame, int]] = field(default_factory=list)  # (frame, position in frames): novel views
     wall_s: float = 0.0
     error: str | None = None  # set when the run stopped early
     error_traceback: str | None = None
@@ -105,6 +106,11 @@ class RunResult:
     def keyframe_mask(self) -> np.ndarray:
         return np.array([r.is_keyframe for r in self.frames], dtype=bool)
 
+    def heldout_views(self) -> list[tuple[Frame, np.ndarray]]:
+        """(frame, current pose) of every held-out non-keyframe."""
+        poses = self.poses()
+        return [(frame, poses[i]) for frame, i in self.heldout]
+
     def gt_poses(self) -> np.ndarray | None:
         if not self.frames or any(r.gt_pose is None for r in self.frames):
             return None
@@ -121,9 +127,13 @@ class Pipeline:
         window_recent: int = 4,
         window_random: int = 2,
         seed: int = 0,
+        heldout_every: int = 0,
     ):
         if window_recent < 1 or window_random < 0:
             raise ValueError("mapping.window_recent must be >= 1 and mapping.window_random >= 0")
+        if heldout_every < 0:
+            raise ValueError("eval.heldout_every must be >= 0 (0 keeps no novel views)")
+        self.heldout_every = heldout_every
         self.c = components
         self.callbacks = list(callbacks)
         self.window_recent = window_recent
@@ -133,6 +143,7 @@ class Pipeline:
     def run(self, frames) -> RunResult:
         """Process every frame of ``frames`` (any iterable of ``Frame``)."""
         result = RunResult()
+        self._non_keyframes = 0
         start = time.perf_counter()
         self._emit("on_run_start", result)
         try:
@@ -175,9 +186,16 @@ class Pipeline:
             diagnostics=dict(track.diagnostics),
         )
         result.frames.append(record)
+        if not is_keyframe and self._keep_heldout():
+            result.heldout.append((frame, len(result.frames) - 1))
         if is_keyframe:
             self._keyframe(result.keyframes[-1], result)
         self._emit("on_frame", result, record)
+
+    def _keep_heldout(self) -> bool:
+        """Every ``heldout_every``-th non-keyframe is kept for novel-view evaluation (maps only)."""
+        self._non_keyframes += 1
+        return bool(self.heldout_every) and self.c.map is not None and self._non_keyframes % self.heldout_every == 0
 
     def _context(self, result: RunResult) -> TrackingContext:
         if not result.frames:

@@ -38,7 +38,8 @@ def run(cfg: DictConfig) -> dict:
         callbacks = [ProgressCallback(len(dataset), cfg.output.progress), FrameLogCallback(run_dir / "frames.jsonl")]
         if cfg.get("logger"):
             callbacks.append(instantiate(cfg.logger, "logger", dir=str(run_dir)))
-        pipeline = Pipeline(components, callbacks, cfg.mapping.window_recent, cfg.mapping.window_random, cfg.seed)
+        pipeline = Pipeline(components, callbacks, cfg.mapping.window_recent, cfg.mapping.window_random, cfg.seed,
+                            heldout_every=cfg.eval.heldout_every)
         log.info("giga: %d frames of %s -> %s", len(dataset), choices.get("data"), run_dir)
         for f in fallbacks:
             log.warning("FALLBACK %s=%s -> %s=%s: %s", f.group, f.requested, f.group, f.used, f.reason)
