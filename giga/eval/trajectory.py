@@ -27,7 +27,11 @@ class AlignmentError(ValueError):
 
 
 def _checked(poses: np.ndarray, name: str) -> np.ndarray:
-    """[N, 4, 4] float64 copy of ``poses`` with any Sim(3) scale divided out of the rotations."""
+    """[N, 4, 4] float64 copy of ``poses`` whose rotation blocks are projected onto SO(3).
+
+    That divides out a Sim(3) scale and the slight non-orthonormality that long integrated
+    trajectories and text files accumulate (which evo's RPE refuses).
+    """
     poses = np.array(poses, dtype=np.float64)
     if poses.ndim != 3 or poses.shape[1:] != (4, 4):
         raise ValueError(f"{name} poses must be [N, 4, 4], got {poses.shape}")
@@ -38,7 +42,8 @@ def _checked(poses: np.ndarray, name: str) -> np.ndarray:
     det = np.linalg.det(poses[:, :3, :3])
     if np.any(det <= 1e-12):
         raise ValueError(f"{name} poses have a degenerate rotation block at frame {int(np.argmax(det <= 1e-12))}")
-    poses[:, :3, :3] /= np.cbrt(det)[:, None, None]
+    U, _, Vt = np.linalg.svd(poses[:, :3, :3])
+    poses[:, :3, :3] = U @ Vt
     return poses
 
 
