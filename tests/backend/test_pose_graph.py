@@ -4,6 +4,8 @@ import pytest
 from giga import geometry as g
 from giga.backend import lie
 from giga.backend.pose_graph import Edges, optimize, residuals
+from giga.backend.sim3 import Sim3Backend
+from giga.testing.contracts import BackendContract, synthetic_frames
 from giga.testing.drift import drifting_graph, revisits
 
 
@@ -71,3 +73,34 @@ def test_kitti00_drift_is_corrected(test_data):
     after = evaluate_trajectory(optimised, gt, t)["ate_rmse_m"]
     print(f"KITTI 00 drifting odometry: ATE {before:.2f} m -> {after:.2f} m")
     assert after <= 0.10 * before
+
+
+class TestSim3BackendContract(BackendContract):
+    def make(self):
+        return Sim3Backend()
+
+
+def test_backend_closes_a_drifting_loop():
+    from giga.geometry import make_pose, so3_exp
+    from giga.types import Keyframe, LoopCandidate, TrackResult
+
+    frame = synthetic_frames()[0]
+    n = 40
+    angles = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    truth = [make_pose(so3_exp(np.array([0, -a, 0])), [10 * np.sin(a), 0, 10 * np.cos(a) - 10]) for a in angles]
+    backend = Sim3Backend()
+    drifted = [truth[0]]
+    for k in range(1, n):
+        rel = np.linalg.inv(truth[k - 1]) @ truth[k]
+        rel[:3, 3] *= 1.02  # 2 % scale drift per step
+        drifted.append(drifted[-1] @ rel)
+    for k, pose in enumerate(drifted):
+        backend.add_keyframe(Keyframe(k, frame, pose, None, TrackResult(pose, True)))
+    assert backend.optimize() is None, "nothing to optimise without a loop"
+    backend.add_loop(LoopCandidate(query_id=n - 1, match_id=0, score=1.0,
+                                   match_T_query=np.linalg.inv(truth[0]) @ truth[n - 1]))
+    updates = backend.optimize()
+    err_before = np.linalg.norm(drifted[-1][:3, 3] - truth[-1][:3, 3])
+    err_after = np.linalg.norm(updates.new_poses[-1][:3, 3] - truth[-1][:3, 3])
+    assert err_after < 0.1 * err_before
+    assert np.allclose(np.linalg.det(updates.new_poses[:, :3, :3]), 1.0), "poses go back as SE(3)"
