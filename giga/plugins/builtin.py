@@ -17,4 +17,13 @@ def giga_components() -> list[ComponentSpec]:
                       "poses from the dataset's ground truth (mapping-only experiments)"),
         ComponentSpec("depth", "giga.depth.ground_truth.GroundTruthDepth",
                       "the dataset's own depth (synthetic, TUM, KITTI depth)"),
+        ComponentSpec("depth", "giga.depth.unidepth.UniDepth", "UniDepth V1/V2 metric depth (pinned revisions)"),
+        ComponentSpec("depth", "giga.depth.depth_anything.DepthAnythingV2",
+                      "Depth Anything V2 metric depth through transformers"),
+        ComponentSpec("map", "giga.mapping.hash_lod.HashLoDMap", "the paper's hierarchical hash LoD anchor map"),
+        ComponentSpec("map", "giga.mapping.gaussians.GaussianMap", "plain explicit 3D Gaussians (MonoGS-like)"),
+        ComponentSpec("renderer", "giga.render.renderers.CpuRenderer", "native OpenMP rasteriser, forward+backward"),
+        ComponentSpec("renderer", "giga.render.renderers.TorchRenderer", "pure-torch reference rasteriser (slow)"),
+        ComponentSpec("renderer", "giga.render.renderers.GsplatRenderer", "gsplat CUDA rasterisation"),
+        ComponentSpec("backend", "giga.backend.sim3.Sim3Backend", "Sim(3) pose graph, giga's own LM"),
     ]

@@ -1,0 +1,34 @@
+# GigaSLAM's hierarchical hash LoD map: sparse voxel anchors per level, decoded by shared MLPs; map.levels=1 keeps only the finest level and no bands (Scaffold-GS-like).
+_target_: giga.mapping.hash_lod.HashLoDMap
+levels: 5                                  # use the first `levels` voxel sizes and the first levels-1 bands
+voxel_sizes: [0.1, 0.25, 1.0, 5.0, 25.0]   # metres per level, fine to coarse
+bands: [20.0, 40.0, 80.0, 160.0]           # camera-distance switches between levels, metres
+n_offsets: 24                              # Gaussians per anchor
+feature_dim: 32
+appearance_dim: 64                         # per-keyframe appearance embedding (grows with the sequence)
+hidden_dim: 32                             # width of the decoder MLPs
+render_width: 480                          # pixels; height in proportion, never wider than the frame
+pixel_subsample: 26                        # new anchors from 1 in this many valid depth pixels
+band_slack: 0.05                           # a level takes points up to 5 % outside its band
+initial_opacity: 0.1
+iterations: 100                            # optimiser steps per keyframe over the window
+lambda_l1: 0.95
+lambda_dssim: 0.0                          # paper's D-SSIM term; off in the authors' code
+lambda_depth: 0.05                         # L1 to the prior depth
+lambda_iso: 10.0
+lambda_smooth: 0.0                         # paper's edge-aware depth smoothness; off in the authors' code
+lr_offset: 0.01                            # decays exponentially to lr_offset_final over lr_offset_steps steps
+lr_offset_final: 1.0e-4
+lr_offset_steps: 30000
+lr_feature: 0.0075
+lr_scaling: 0.007
+lr_mlp_opacity: 0.002
+lr_mlp_covariance: 0.004
+lr_mlp_color: 0.008
+lr_appearance: 0.05
+# per-keyframe exposure (log gain, bias), the first keyframe's fixed; slower than the reference's 0.01,
+# since the decoded colours start grey and fast exposures soak up what the colours must learn
+lr_exposure: 0.001
+update_batch: 65536                        # anchors per batch of a loop-closure update and of export
+device: ${device}
+seed: ${seed}

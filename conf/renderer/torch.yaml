@@ -1,0 +1,2 @@
+# Pure-torch reference rasteriser: any device, exact, slow (what the fast renderers are tested against).
+_target_: giga.render.renderers.TorchRenderer

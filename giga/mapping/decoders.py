@@ -1,0 +1,47 @@
+"""The shared MLPs that turn an anchor into its k Gaussians (Scaffold-GS, as GigaSLAM uses them).
+
+Input per anchor: feature (32) + view direction (3) + log(1 + distance) (1) + level in [0, 1] (1)
+= 37; the reference feeds feature + direction + level (36), the paper feature + direction +
+distance: both are given here. Colour also sees the keyframe's appearance embedding (64).
+Opacity: tanh, Gaussians with opacity <= 0 are dropped. Covariance: 7 per Gaussian, scale =
+anchor scale[3:] * sigmoid, quaternion normalised. Centre = anchor + offset * anchor scale[:3].
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+
+def _mlp(n_in: int, hidden: int, n_out: int, final: nn.Module | None) -> nn.Sequential:
+    layers: list[nn.Module] = [nn.Linear(n_in, hidden), nn.ReLU(inplace=True), nn.Linear(hidden, n_out)]
+    return nn.Sequential(*layers, *([final] if final is not None else []))
+
+
+class AnchorDecoder(nn.Module):
+    """Opacity, covariance and colour MLPs shared by every anchor of every level."""
+
+    def __init__(self, feature_dim: int = 32, n_offsets: int = 24, appearance_dim: int = 64, hidden: int = 32,
+                 initial_opacity: float = 0.1):
+        super().__init__()
+        n_in = feature_dim + 5
+        self.k = n_offsets
+        self.opacity = _mlp(n_in, hidden, n_offsets, nn.Tanh())
+        self.covariance = _mlp(n_in, hidden, 7 * n_offsets, None)
+        self.color = _mlp(n_in + appearance_dim, hidden, 3 * n_offsets, nn.Sigmoid())
+        with torch.no_grad():  # new anchors start as faint blobs (the reference's opacity 0.1)
+            self.opacity[2].weight.mul_(0.1)
+            self.opacity[2].bias.fill_(math.atanh(initial_opacity))
+
+    def forward(self, feature: torch.Tensor, direction: torch.Tensor, distance: torch.Tensor, level: torch.Tensor,
+                appearance: torch.Tensor):
+        """feature [N, F], direction [N, 3] unit, distance [N], level [N] in [0, 1], appearance [N, A]
+        -> opacity [N, k], scale factor [N, k, 3] in (0, 1), quaternion [N, k, 4] unit (wxyz),
+        colour [N, k, 3]."""
+        x = torch.cat([feature, direction, torch.log1p(distance)[:, None], level[:, None]], dim=1)  # [N, F+5]
+        opacity = self.opacity(x)
+        cov = self.covariance(x).view(-1, self.k, 7)
+        color = self.color(torch.cat([x, appearance], dim=1)).view(-1, self.k, 3)
+        return opacity, torch.sigmoid(cov[..., :3]), nn.functional.normalize(cov[..., 3:], dim=-1), color

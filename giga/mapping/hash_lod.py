@@ -1,0 +1,310 @@
+"""GigaSLAM's map: sparse voxel anchors on several levels of detail, deduplicated by spatial hashing.
+
+Each level l has a voxel size eps_l and a camera-distance band; a keyframe adds anchors at level l
+only from its points inside that band (5 % slack), one per voxel not yet in the level's hash table.
+An anchor holds a feature, 6 log-scales (3 for its offsets, 3 bounding its Gaussians' scales), k
+offsets, its level and the keyframe that created it; shared MLPs (``AnchorDecoder``) decode it into
+k Gaussians for a view. A view decodes only the anchors its LoD mask selects (``giga.mapping.lod``).
+Appearance embeddings and exposures are rows per keyframe, appended as keyframes arrive, so there is
+no fixed-size table to overflow on long sequences.
+
+After a loop correction each anchor moves with the correction T = T_new T_old^-1 of its keyframe,
+in batches; its offsets and scales follow T's rotation and scale as well (the reference moves only
+the anchor point, which distorts an anchor's Gaussians under a Sim(3) correction). Anchors are not
+snapped to voxel centres (that would move them by up to half a coarse voxel); the hash tables are
+rebuilt from their new voxels, and anchors of one level that now share a voxel are merged into one
+(parameters and Adam state averaged, the oldest creating keyframe kept); the reference keeps both.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import torch
+
+from giga.device import resolve_device
+from giga.errors import ConfigError
+from giga.interfaces import MapRepresentation, Renderer
+from giga.mapping.decoders import AnchorDecoder
+from giga.mapping.expansion import keyframe_points, level_of_points
+from giga.mapping.fitting import Decoded, fit
+from giga.mapping.keyframes import KeyframeRows, corrected_batches
+from giga.mapping.lod import frustum_visible, lod_mask
+from giga.mapping.losses import LossWeights, mapping_loss, refine_loss
+from giga.mapping.params import ParamSet
+from giga.mapping.ply import load_ply, save_ply
+from giga.mapping.spatial_hash import VoxelHashTable
+from giga.mapping.views import View, ViewCache
+from giga.types import Camera, Gaussians, Keyframe, PoseUpdates
+
+__all__ = ["HashLoDMap", "load_ply"]
+
+
+def level_config(voxel_sizes, bands, levels: int | None) -> tuple[list[float], list[float]]:
+    """Voxel sizes and bands of the first ``levels`` levels (all when None), validated."""
+    sizes, bands = [float(v) for v in voxel_sizes], [float(b) for b in bands]
+    if levels is not None:
+        if not 1 <= levels <= len(sizes):
+            raise ConfigError(f"map.levels={levels} must be between 1 and len(map.voxel_sizes)={len(sizes)}")
+        sizes, bands = sizes[:levels], bands[:levels - 1]
+    if not sizes or min(sizes) <= 0:
+        raise ConfigError(f"map.voxel_sizes must be positive, got {sizes}")
+    if len(bands) != len(sizes) - 1:
+        raise ConfigError(f"map.bands needs one fewer entry than map.voxel_sizes ({len(sizes) - 1}), got {bands}")
+    if bands and (min(bands) <= 0 or any(b >= c for b, c in zip(bands, bands[1:], strict=False))):
+        raise ConfigError(f"map.bands must be positive and increasing, got {bands}")
+    return sizes, bands
+
+
+class HashLoDMap(MapRepresentation):
+    """Hierarchical hash level-of-detail Gaussian map (GigaSLAM; one level is Scaffold-GS-like)."""
+
+    def __init__(
+        self,
+        voxel_sizes: Sequence[float] = (0.1, 0.25, 1.0, 5.0, 25.0),
+        bands: Sequence[float] = (20.0, 40.0, 80.0, 160.0),
+        levels: int | None = None,
+        n_offsets: int = 24,
+        feature_dim: int = 32,
+        appearance_dim: int = 64,
+        hidden_dim: int = 32,
+        render_width: int = 480,
+        pixel_subsample: int = 26,
+        band_slack: float = 0.05,
+        initial_opacity: float = 0.1,
+        iterations: int = 100,
+        lambda_l1: float = 0.95,
+        lambda_dssim: float = 0.0,
+        lambda_depth: float = 0.05,
+        lambda_iso: float = 10.0,
+        lambda_smooth: float = 0.0,
+        lr_offset: float = 0.01,
+        lr_offset_final: float = 1e-4,
+        lr_offset_steps: int = 30_000,
+        lr_feature: float = 0.0075,
+        lr_scaling: float = 0.007,
+        lr_mlp_opacity: float = 0.002,
+        lr_mlp_covariance: float = 0.004,
+        lr_mlp_color: float = 0.008,
+        lr_appearance: float = 0.05,
+        lr_exposure: float = 0.001,
+        update_batch: int = 1 << 16,
+        device: str = "auto",
+        seed: int = 0,
+    ):
+        sizes, band_list = level_config(voxel_sizes, bands, levels)
+        if iterations < 0 or pixel_subsample < 1 or render_width < 16 or not 0 <= band_slack < 1:
+            raise ConfigError("map: iterations >= 0, pixel_subsample >= 1, render_width >= 16 and "
+                              f"0 <= band_slack < 1 are required, got {iterations}, {pixel_subsample}, "
+                              f"{render_width}, {band_slack}")
+        self.device = resolve_device(device)
+        self.voxel_sizes, self.bands = sizes, band_list
+        self.k, self.feature_dim = int(n_offsets), int(feature_dim)
+        self.render_width, self.pixel_subsample, self.band_slack = int(render_width), int(pixel_subsample), band_slack
+        self.iterations, self.update_batch, self.seed = int(iterations), int(update_batch), int(seed)
+        self.weights = LossWeights(lambda_l1, lambda_dssim, lambda_depth, lambda_iso, lambda_smooth)
+        self.lr_offset, self.lr_offset_final, self.lr_offset_steps = lr_offset, lr_offset_final, lr_offset_steps
+        self._bands_t = torch.tensor(band_list, dtype=torch.float32, device=self.device)
+        with torch.random.fork_rng(devices=[]):  # seeded decoder weights, the global generator untouched
+            torch.manual_seed(seed)
+            decoder = AnchorDecoder(feature_dim, n_offsets, appearance_dim, hidden_dim, initial_opacity)
+        self.decoder = decoder.to(self.device)
+        self.params = ParamSet()
+        f32 = dict(dtype=torch.float32, device=self.device)
+        self.params.add("offset", torch.zeros(0, self.k, 3, **f32), lr_offset, "anchor")
+        self.params.add("feature", torch.zeros(0, self.feature_dim, **f32), lr_feature, "anchor")
+        self.params.add("scaling", torch.zeros(0, 6, **f32), lr_scaling, "anchor")
+        for part, lr in (("opacity", lr_mlp_opacity), ("covariance", lr_mlp_covariance), ("color", lr_mlp_color)):
+            for name, p in getattr(self.decoder, part).named_parameters():
+                self.params.add(f"mlp_{part}.{name}", p, lr)
+        self.keyframes = KeyframeRows(self.params, {"appearance": (appearance_dim, lr_appearance),
+                                                    "exposure": (2, lr_exposure)}, self.device)
+        self.positions = torch.zeros(0, 3, **f32)  # [N, 3] anchor points (fixed, not optimised)
+        self.levels = torch.zeros(0, dtype=torch.int64, device=self.device)  # [N]
+        self.keyframe_ids = torch.zeros(0, dtype=torch.int64, device=self.device)  # [N] creating keyframe
+        self._tables = [VoxelHashTable() for _ in sizes]
+        self._views = ViewCache(self.render_width, self.device)
+        self._last_view: dict[str, Any] = {}
+
+    # -- growth ------------------------------------------------------------------------------------
+    def insert(self, keyframe: Keyframe) -> None:
+        self.keyframes.register(keyframe)
+        points = keyframe_points(keyframe, self.render_width, self.pixel_subsample, self.seed)
+        if points is None:
+            return
+        distance = np.linalg.norm(points.world - keyframe.pose[:3, 3], axis=1)
+        for level, take in enumerate(level_of_points(distance, np.asarray(self.bands), self.band_slack)):
+            eps = self.voxel_sizes[level]
+            coords = np.floor(points.world[take] / eps).astype(np.int64)
+            if not len(coords):
+                continue
+            _, is_new = self._tables[level].insert(coords)
+            self._add_anchors((coords[is_new] + 0.5) * eps, level, keyframe.id)
+
+    def _add_anchors(self, centres: np.ndarray, level: int, keyframe_id: int) -> None:
+        n = len(centres)
+        if n == 0:
+            return
+        f32 = dict(dtype=torch.float32, device=self.device)
+        self.positions = torch.cat([self.positions, torch.as_tensor(centres, **f32)])
+        self.levels = torch.cat([self.levels, torch.full((n,), level, dtype=torch.int64, device=self.device)])
+        self.keyframe_ids = torch.cat([self.keyframe_ids,
+                                       torch.full((n,), keyframe_id, dtype=torch.int64, device=self.device)])
+        self.params.append("offset", torch.zeros(n, self.k, 3, **f32))
+        self.params.append("feature", torch.zeros(n, self.feature_dim, **f32))
+        self.params.append("scaling", torch.full((n, 6), float(np.log(self.voxel_sizes[level])), **f32))
+
+    # -- decoding ----------------------------------------------------------------------------------
+    def _radius(self, idx: torch.Tensor) -> torch.Tensor:
+        """[n] radius around each anchor that holds all its Gaussians' 3-sigma ellipsoids."""
+        s = torch.exp(self.params["scaling"][idx].detach())  # [n, 6]
+        reach = (self.params["offset"][idx].detach() * s[:, None, :3]).norm(dim=-1).amax(dim=1)  # [n]
+        return reach + 3.0 * s[:, 3:].amax(dim=1)
+
+    def select(self, camera: Camera) -> torch.Tensor:
+        """Anchor indices [n] the paper's LoD mask picks for ``camera``: distance band matches the
+        anchor's level, and the anchor is in the frustum."""
+        centre = torch.as_tensor(camera.world_T_cam[:3, 3], dtype=torch.float32, device=self.device)
+        distance = (self.positions - centre).norm(dim=1)
+        idx = torch.nonzero(lod_mask(distance, self.levels, self._bands_t)).squeeze(1)
+        return idx[frustum_visible(self.positions[idx], self._radius(idx), camera)]
+
+    def decode(self, idx: torch.Tensor, centre: torch.Tensor, appearance: torch.Tensor) -> Gaussians:
+        """The Gaussians (at most n k: opacity <= 0 is dropped) of anchors ``idx`` [n] seen from
+        ``centre`` ([3] or [n, 3]) with ``appearance`` ([A] or [n, A])."""
+        pos = self.positions[idx]  # [n, 3]
+        delta = pos - centre
+        distance = delta.norm(dim=1).clamp_min(1e-6)
+        level = self.levels[idx].float() / max(len(self.voxel_sizes) - 1, 1)
+        appearance = appearance.expand(len(idx), -1)
+        opacity, factor, quats, colors = self.decoder(self.params["feature"][idx], delta / distance[:, None],
+                                                      distance, level, appearance)
+        s = torch.exp(self.params["scaling"][idx])  # [n, 6]
+        means = pos[:, None] + self.params["offset"][idx] * s[:, None, :3]  # [n, k, 3]
+        scales = s[:, None, 3:] * factor  # [n, k, 3]
+        keep = opacity > 0  # [n, k]
+        return Gaussians(means[keep], quats[keep], scales[keep], opacity[keep], colors[keep])
+
+    def _decode_view(self, view: View) -> Decoded:
+        idx = self.select(view.camera)
+        row = self.keyframes.row(view.keyframe_id)
+        centre = torch.as_tensor(view.camera.world_T_cam[:3, 3], dtype=torch.float32, device=self.device)
+        gaussians = self.decode(idx, centre, self.params["appearance"][row])
+        return Decoded(gaussians, {"anchor": idx, **self.keyframes.trainable_rows(view.keyframe_id)})
+
+    def gaussians_for(self, camera: Camera) -> Gaussians:
+        with torch.no_grad():
+            idx = self.select(camera)
+            row = self.keyframes.nearest(camera.world_T_cam[:3, 3])
+            centre = torch.as_tensor(camera.world_T_cam[:3, 3], dtype=torch.float32, device=self.device)
+            appearance = (self.params["appearance"][row] if row is not None
+                          else torch.zeros(self.params["appearance"].shape[1], device=self.device))
+            gaussians = self.decode(idx, centre, appearance)
+        self._last_view = {
+            "frustum_anchors": torch.bincount(self.levels[idx], minlength=len(self.voxel_sizes)).tolist(),
+            "n_gaussians_rendered": len(gaussians),
+        }
+        return gaussians
+
+    # -- optimisation ------------------------------------------------------------------------------
+    def _decay_offset_lr(self) -> None:
+        frac = min(self.params.n_steps / max(self.lr_offset_steps, 1), 1.0)
+        self.params.set_lr("offset", self.lr_offset * (self.lr_offset_final / self.lr_offset) ** frac)
+
+    def _loss(self, out, view: View, decoded: Decoded):
+        exposure = self.params["exposure"][self.keyframes.row(view.keyframe_id)]
+        return mapping_loss(out, view, exposure, decoded.gaussians.scales, self.weights)
+
+    def _refine_loss(self, out, view: View, decoded: Decoded):
+        exposure = self.params["exposure"][self.keyframes.row(view.keyframe_id)]
+        return refine_loss(out, view, exposure, decoded.gaussians.scales)
+
+    def optimize(self, keyframes: Sequence[Keyframe], renderer: Renderer) -> dict[str, Any]:
+        views = [self._views.view(self.keyframes.register(kf)) for kf in keyframes]
+        if not len(self.positions) or not views:
+            return {"iterations": 0, "rolled_back": 0}
+        return fit(lambda i: views, self._decode_view, self._loss, renderer, self.params, self.iterations,
+                   self._decay_offset_lr)
+
+    def refine(self, keyframes: Sequence[Keyframe], renderer: Renderer, iterations: int) -> dict[str, Any]:
+        """Final colour refinement (the reference's, after the sequence): one random keyframe of
+        ``keyframes`` per step, 0.8 L1 + 0.2 (1 - SSIM) + 0.05 scale volume."""
+        views = [self._views.view(self.keyframes.register(kf)) for kf in keyframes]
+        if not len(self.positions) or not views:
+            return {"iterations": 0, "rolled_back": 0}
+        rng = np.random.default_rng([self.seed, self.params.n_steps])
+        return fit(lambda i: [views[rng.integers(len(views))]], self._decode_view, self._refine_loss, renderer,
+                   self.params, iterations, self._decay_offset_lr)
+
+    # -- loop closure ------------------------------------------------------------------------------
+    def apply_pose_updates(self, updates: PoseUpdates) -> None:
+        self.keyframes.follow(updates)
+        for idx, T in corrected_batches(updates, self.keyframe_ids, self.update_batch):
+            self._move(idx, T)
+        self._revoxelise()
+
+    def _move(self, idx: torch.Tensor, T: torch.Tensor) -> None:
+        """p <- T p for anchors ``idx`` [b] (T [b, 4, 4]); offsets rotate with T, scales grow with it."""
+        A, t = T[:, :3, :3], T[:, :3, 3]
+        scale = torch.linalg.det(A).abs().pow(1.0 / 3.0)  # [b]
+        R = A / scale[:, None, None]
+        pos = self.positions[idx].double()
+        self.positions[idx] = (torch.einsum("bij,bj->bi", A, pos) + t).float()
+        log_s = self.params["scaling"][idx].detach()  # [b, 6]
+        s = torch.exp(log_s[:, :3]).double()[:, None]  # [b, 1, 3]
+        offset = self.params["offset"][idx].detach().double() * s  # [b, k, 3] metres
+        offset = torch.einsum("bij,bkj->bki", R, offset) / s
+        self.params.set_rows("scaling", idx, log_s + torch.log(scale).float()[:, None])
+        self.params.set_rows("offset", idx, offset)
+
+    def _revoxelise(self) -> None:
+        """Rebuild every level's hash table from the anchors' voxels; merge anchors sharing one."""
+        group = torch.empty(len(self.positions), dtype=torch.int64, device=self.device)
+        self._tables, n_groups = [], 0
+        for level, eps in enumerate(self.voxel_sizes):
+            idx = torch.nonzero(self.levels == level).squeeze(1)
+            table = VoxelHashTable(max(16, 2 * len(idx)))
+            coords = np.floor(self.positions[idx].double().cpu().numpy() / eps).astype(np.int64)
+            ids, _ = table.insert(coords)
+            group[idx] = torch.as_tensor(ids, device=self.device) + n_groups
+            n_groups += len(table)
+            self._tables.append(table)
+        if n_groups == len(self.positions):
+            return
+        counts = torch.bincount(group, minlength=n_groups).to(torch.float32)[:, None]
+        self.positions = torch.zeros(n_groups, 3, device=self.device).index_add_(0, group, self.positions) / counts
+        first = torch.full((n_groups,), torch.iinfo(torch.int64).max, dtype=torch.int64, device=self.device)
+        self.keyframe_ids = first.scatter_reduce(0, group, self.keyframe_ids, "amin")
+        self.levels = torch.zeros(n_groups, dtype=torch.int64, device=self.device).scatter_(0, group, self.levels)
+        self.params.merge("anchor", group, n_groups)
+
+    # -- figures and export ------------------------------------------------------------------------
+    def stats(self) -> dict[str, Any]:
+        return {
+            "n_anchors": len(self.positions),
+            "n_anchors_per_level": torch.bincount(self.levels, minlength=len(self.voxel_sizes)).tolist(),
+            "n_keyframes": len(self.keyframes),
+            **self._last_view,
+        }
+
+    def all_gaussians(self) -> Gaussians:
+        """Every anchor decoded from its creating keyframe's current camera centre, with that
+        keyframe's appearance: the view each anchor was made (and first optimised) from."""
+        parts = []
+        with torch.no_grad():
+            for start in range(0, len(self.positions), self.update_batch):
+                idx = torch.arange(start, min(start + self.update_batch, len(self.positions)), device=self.device)
+                rows = self.keyframes.rows(self.keyframe_ids[idx])
+                parts.append(self.decode(idx, self.keyframes.centres[rows], self.params["appearance"][rows]))
+        if not parts:
+            empty = torch.zeros(0, 3, device=self.device)
+            return Gaussians(empty, torch.zeros(0, 4, device=self.device), empty, torch.zeros(0, device=self.device),
+                             empty)
+        return Gaussians(*(torch.cat([getattr(p, f) for p in parts]) for f in
+                           ("means", "quats", "scales", "opacities", "colors")))
+
+    def save(self, path: str) -> None:
+        """A 3DGS PLY of ``all_gaussians()`` (read it back with ``load_ply``)."""
+        save_ply(path, self.all_gaussians())

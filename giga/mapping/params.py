@@ -1,0 +1,125 @@
+"""Growing parameter tensors with their own Adam: append rows, merge rows, update only what was seen.
+
+A SLAM map grows at every keyframe and sees a small part of itself per view. ``torch.optim.Adam``
+would need its param groups rebuilt at every growth and steps every row of every tensor, so the
+cost of a step grows with the whole map. Here each row-indexed tensor keeps its moments and a step
+count per row: new rows start with zero state (as 3DGS densification does), merged rows average
+their state, and a step touches only the rows the caller names (gsplat's "selective Adam", with
+exact per-row bias correction). A step is transactional: it is computed aside and committed only
+when every new value and moment is finite, so a non-finite step leaves parameters and state as
+they were.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+
+@dataclass
+class _Entry:
+    value: torch.Tensor  # leaf with requires_grad; rows along dim 0 when ``space`` is set
+    lr: float
+    space: str | None  # row space ("anchor", "keyframe", ...), None for dense tensors (MLP weights)
+    m: torch.Tensor  # first moment, like value
+    v: torch.Tensor  # second moment, like value
+    t: torch.Tensor  # steps taken: [rows] int64 for row tensors, [] for dense ones
+
+
+def _leaf(x: torch.Tensor) -> torch.Tensor:
+    return x.detach().clone().requires_grad_(True)
+
+
+def _mean_rows(x: torch.Tensor, group: torch.Tensor, counts: torch.Tensor) -> torch.Tensor:
+    """[N, ...] rows -> [G, ...] mean per group."""
+    out = torch.zeros((len(counts), *x.shape[1:]), dtype=x.dtype, device=x.device).index_add_(0, group, x)
+    return out / counts.view(-1, *([1] * (x.dim() - 1))).to(x.dtype)
+
+
+class ParamSet:
+    """Named tensors optimised by Adam (eps 1e-15 by default, as the reference)."""
+
+    def __init__(self, betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-15):
+        self.betas, self.eps = betas, eps
+        self._entries: dict[str, _Entry] = {}
+        self.n_steps = 0  # steps committed (refused ones do not count): drives lr schedules
+
+    def add(self, name: str, value: torch.Tensor, lr: float, space: str | None = None) -> None:
+        """Register a tensor; a dense leaf that requires grad (a module's parameter) is optimised in
+        place, anything else is copied into a new leaf."""
+        if space is not None or not (value.is_leaf and value.requires_grad):
+            value = _leaf(value)
+        t = torch.zeros(len(value) if space else (), dtype=torch.int64, device=value.device)
+        self._entries[name] = _Entry(value, lr, space, torch.zeros_like(value), torch.zeros_like(value), t)
+
+    def __getitem__(self, name: str) -> torch.Tensor:
+        return self._entries[name].value
+
+    def set_lr(self, name: str, lr: float) -> None:
+        self._entries[name].lr = lr
+
+    def zero_grad(self) -> None:
+        for e in self._entries.values():
+            e.value.grad = None
+
+    # -- growth and merging ------------------------------------------------------------------
+    def append(self, name: str, rows: torch.Tensor) -> None:
+        """Add rows with zero Adam state."""
+        e = self._entries[name]
+        rows = rows.to(e.value)
+        e.value = _leaf(torch.cat([e.value.detach(), rows]))
+        e.m = torch.cat([e.m, torch.zeros_like(rows)])
+        e.v = torch.cat([e.v, torch.zeros_like(rows)])
+        e.t = torch.cat([e.t, torch.zeros(len(rows), dtype=e.t.dtype, device=e.t.device)])
+
+    def merge(self, space: str, group: torch.Tensor, n_groups: int) -> None:
+        """Replace the rows of every tensor of ``space`` by the mean of each group (values and
+        moments; the step count is the members' largest). ``group`` [N] int64 in [0, n_groups)."""
+        counts = torch.bincount(group, minlength=n_groups)
+        for e in self._entries.values():
+            if e.space != space:
+                continue
+            e.value = _leaf(_mean_rows(e.value.detach(), group, counts))
+            e.m, e.v = _mean_rows(e.m, group, counts), _mean_rows(e.v, group, counts)
+            t = torch.zeros(n_groups, dtype=e.t.dtype, device=e.t.device)
+            e.t = t.scatter_reduce_(0, group, e.t, "amax", include_self=False)
+
+    def set_rows(self, name: str, idx: torch.Tensor, rows: torch.Tensor) -> None:
+        """Overwrite rows ``idx`` in place, keeping their Adam state (a map moved, not learnt)."""
+        with torch.no_grad():
+            self._entries[name].value[idx] = rows.to(self._entries[name].value)
+
+    # -- one Adam step -------------------------------------------------------------------------
+    def step(self, rows: dict[str, torch.Tensor]) -> bool:
+        """Adam on the dense tensors and on the rows ``rows[space]`` (unique int64 indices) of each
+        row tensor that has a gradient. Returns False, changing nothing, when the step would make
+        any value or moment non-finite."""
+        b1, b2 = self.betas
+        pending = []
+        with torch.no_grad():
+            for e in self._entries.values():
+                if e.value.grad is None:
+                    continue
+                idx = rows.get(e.space) if e.space else ...
+                if idx is None or (e.space and len(idx) == 0):
+                    continue
+                g, p = e.value.grad[idx], e.value[idx]
+                m = b1 * e.m[idx] + (1 - b1) * g
+                v = b2 * e.v[idx] + (1 - b2) * g * g
+                t = e.t[idx] + 1
+                shape = (-1, *([1] * (p.dim() - 1))) if e.space else ()
+                c1 = (1 - b1 ** t.to(p.dtype)).view(shape)
+                c2 = (1 - b2 ** t.to(p.dtype)).view(shape)
+                p = p - e.lr * (m / c1) / ((v / c2).sqrt() + self.eps)
+                pending.append((e, idx, p, m, v, t))
+            finite = [torch.isfinite(p).all() & torch.isfinite(v).all() for _, _, p, _, v, _ in pending]
+            if finite and not bool(torch.stack(finite).all()):  # one device sync; m is finite when v is
+                return False
+            for e, idx, p, m, v, t in pending:
+                e.value[idx], e.m[idx], e.v[idx], e.t[idx] = p, m, v, t
+        self.n_steps += 1
+        return True
+
+    def all_finite(self) -> bool:
+        return all(bool(torch.isfinite(e.value).all()) for e in self._entries.values())
