@@ -2,8 +2,8 @@
 # Groups: data, tracker, depth, map, renderer, loop, backend, logger (+experiment=NAME).
 defaults:
   - data: synthetic
-  - tracker: gt
-  - depth: gt
+  - tracker: dfvo
+  - depth: unidepth
   - map: none
   - renderer: none
   - loop: none

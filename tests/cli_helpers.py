@@ -10,6 +10,7 @@ from pathlib import Path
 
 BIN = Path(sys.executable).parent
 SMALL = ["data.n_frames=30", "data.width=160", "data.height=48"]
+ORACLE = ["tracker=gt", "depth=gt"]  # for tests about the framework rather than the tracker
 
 
 def run_cli(

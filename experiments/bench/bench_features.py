@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import torch
 from _common import report
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
@@ -67,13 +68,18 @@ def main() -> None:
     parser.add_argument("--backends", nargs="*", default=["orb", "sift", "xfeat", "disk_lightglue"])
     parser.add_argument("--variant", action="append", default=[], help="CONFIG:key=value[,key=value]")
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's, one per core)")
+    parser.add_argument("--tag", default="", help="suffix of the results file, features<tag>.json")
     args = parser.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
 
     dataset = KittiOdometry(Path(args.data) / "kitti_odometry", "06")
     images = [dataset.frame(i).image for i in range(args.frames)]
     runs = [(name, name, {}) for name in args.backends] + [parse_variant(v) for v in args.variant]
     figures = {"frames": args.frames, "resolution": f"{images[0].shape[1]}x{images[0].shape[0]}",
-               "device": args.device, "load_average_before": os.getloadavg()[0], "backends": {}}
+               "device": args.device, "torch_threads": torch.get_num_threads(),
+               "load_average_before": os.getloadavg()[0], "backends": {}}
     for name, config, overrides in runs:
         backend = build(config, overrides, args.device)
         backend.extract(images[0])  # warm-up: lazy initialisation, allocator
@@ -90,7 +96,7 @@ def main() -> None:
         }
         print(name, figures["backends"][name], flush=True)
     figures["load_average_after"] = os.getloadavg()[0]
-    report("features", figures)
+    report(f"features{args.tag}", figures)
 
 
 if __name__ == "__main__":

@@ -15,6 +15,8 @@ def giga_components() -> list[ComponentSpec]:
     return [
         ComponentSpec("tracker", "giga.tracking.ground_truth.GroundTruthTracker",
                       "poses from the dataset's ground truth (mapping-only experiments)"),
+        ComponentSpec("tracker", "giga.tracking.dfvo.tracker.DFVOTracker",
+                      "DF-VO: E/H by GRIC, depth scale fit, PnP fallback (the paper's front end)"),
         ComponentSpec("depth", "giga.depth.ground_truth.GroundTruthDepth",
                       "the dataset's own depth (synthetic, TUM, KITTI depth)"),
         ComponentSpec("depth", "giga.depth.unidepth.UniDepth", "UniDepth V1/V2 metric depth (pinned revisions)"),

@@ -18,7 +18,7 @@ EXTERNAL = {
     ("backend", "gtsam"): "pip install 'giga-slam[gtsam]'",
 }
 
-GROUPS = ("data", *INTERFACES, "logger", "experiment")
+GROUPS = ("data", *INTERFACES, "tracker/features", "logger", "experiment")
 
 
 @dataclass(frozen=True)
