@@ -1,10 +1,8 @@
 # DF-VO-style tracking (GigaSLAM): essential matrix vs homography by GRIC, scale from the depth
 # model (or, with depth=none, from the tracker's own triangulated structure), PnP fallback, and
 # keyframes by median optical flow. Pick the features with tracker/features=disk_lightglue|xfeat|sift|orb.
-# SIFT is the default for now: the paper's DISK+LightGlue (tracker/features=disk_lightglue) runs at
-# 0.1-1 frames/s on a 2-core CPU, which keeps `giga` with no arguments past its 5-minute budget.
 defaults:
-  - features: sift
+  - features: disk_lightglue
   - _self_
 
 _target_: giga.tracking.dfvo.tracker.DFVOTracker

@@ -26,13 +26,9 @@ from giga.tracking.features.opencv import SIFTFeatures
 from giga.weights import WeightFile, resolve_weights
 
 CONF = Path(__file__).resolve().parents[2] / "conf" / "tracker" / "features"
-# backend -> (config, descriptor width, pairs (i, i + 3) checked against ground truth); DISK is slow on CPU
-BACKENDS = {
-    "sift": ("sift", 128, (0, 8, 16, 24, 32, 40)),
-    "orb": ("orb", 32, (0, 8, 16, 24, 32, 40)),
-    "xfeat": ("xfeat", 64, (0, 8, 16, 24, 32, 40)),
-    "disk": ("disk_lightglue", 128, (0, 24, 40)),
-}
+# backend -> (config, descriptor width)
+BACKENDS = {"sift": ("sift", 128), "orb": ("orb", 32), "xfeat": ("xfeat", 64), "disk": ("disk_lightglue", 128)}
+PAIRS = (0, 8, 16, 24, 32, 40)  # frames i, i + 3 checked against ground truth
 MAX_ROTATION_ERROR_DEG = 0.5
 
 
@@ -99,7 +95,7 @@ def test_rotation_against_ground_truth(backend, kitti):
     name, be, _ = backend
     K = kitti.intrinsics.K
     errors = []
-    for i in BACKENDS[name][2]:
+    for i in PAIRS:
         a, b = features(backend, kitti, i), features(backend, kitti, i + 3)
         m = be.match(a, b)
         pa, pb = a.keypoints[m[:, 0]].astype(np.float64), b.keypoints[m[:, 1]].astype(np.float64)
@@ -107,7 +103,7 @@ def test_rotation_against_ground_truth(backend, kitti):
         _, R, _, _ = cv2.recoverPose(E[:3], pa, pb, K, mask=inliers)
         truth = relative(kitti.frame(i + 3).gt_pose, kitti.frame(i).gt_pose)[:3, :3]  # cam_{i+3} <- cam_i
         errors.append(rotation_angle_deg(R.T @ truth))
-    print(f"\n{name}: rotation error (deg) of pairs {BACKENDS[name][2]} (+3): {np.round(errors, 3).tolist()}")
+    print(f"\n{name}: rotation error (deg) of pairs {PAIRS} (+3): {np.round(errors, 3).tolist()}")
     assert max(errors) < MAX_ROTATION_ERROR_DEG
 
 
@@ -122,7 +118,7 @@ def test_resize_max_reports_original_pixels(kitti):
     assert np.median(np.linalg.norm(a.keypoints[m[:, 0]] - b.keypoints[m[:, 1]], axis=1)) < 0.5
 
 
-@pytest.mark.parametrize("config", [c for c, _, _ in BACKENDS.values()])
+@pytest.mark.parametrize("config", [c for c, _ in BACKENDS.values()])
 def test_config_names_every_argument(config):
     node = OmegaConf.to_container(OmegaConf.load(CONF / f"{config}.yaml"))  # unresolved
     module, _, cls = node.pop("_target_").rpartition(".")
