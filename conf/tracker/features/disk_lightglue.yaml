@@ -9,5 +9,5 @@ detection_threshold: 0.0   # DISK heatmap logit a keypoint must exceed
 nms_window: 5
 match_threshold: 0.1       # LightGlue's filter_threshold on the matching score (no ratio test)
 depth_confidence: 0.95     # LightGlue early stopping (-1: off)
-width_confidence: 0.99     # LightGlue point pruning (-1: off)
+width_confidence: auto     # LightGlue point pruning: auto = off under CPU bfloat16 (new shapes rebuild oneDNN kernels), else 0.99; -1: off
 mixed_precision: auto      # auto: bfloat16 on CPUs with AMX (2x faster there), else float32 | true | false

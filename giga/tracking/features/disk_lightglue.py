@@ -13,6 +13,7 @@ from giga.tracking.features.lightglue import (
     autocast,
     image_tensor,
     load_lightglue,
+    point_pruning,
     use_mixed_precision,
 )
 from giga.tracking.features.resize import check_resize_max, downscale, to_original
@@ -45,7 +46,7 @@ class DiskLightGlue(LightGlueBackend):
     def __init__(self, max_keypoints: int = 2048, device: str = "auto", disk_weights: str | None = None,
                  lightglue_weights: str | None = None, resize_max: int | None = None,
                  detection_threshold: float = 0.0, nms_window: int = 5, match_threshold: float = 0.1,
-                 depth_confidence: float = 0.95, width_confidence: float = 0.99,
+                 depth_confidence: float = 0.95, width_confidence: float | str = "auto",
                  mixed_precision: bool | str = "auto"):
         from kornia.feature import DISK
 
@@ -66,7 +67,8 @@ class DiskLightGlue(LightGlueBackend):
         self.matcher = load_lightglue(
             "disk", resolve_weights(LIGHTGLUE_WEIGHTS, lightglue_weights), self.device,
             filter_threshold=match_threshold, depth_confidence=depth_confidence,
-            width_confidence=width_confidence, mp=self.mixed_precision)
+            width_confidence=point_pruning(width_confidence, 0.99, self.device, self.mixed_precision),
+            mp=self.mixed_precision)
 
     def extract(self, image: np.ndarray) -> Features:
         small, scale = downscale(image, self.resize_max)

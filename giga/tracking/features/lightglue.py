@@ -53,6 +53,20 @@ def use_mixed_precision(setting: bool | str, device: torch.device) -> bool:
     raise ValueError(f"mixed_precision must be auto, true or false, got {setting!r}")
 
 
+def point_pruning(setting: float | str, default: float, device: torch.device, mixed_precision: bool) -> float:
+    """LightGlue's ``width_confidence``; ``auto``: off (-1) under bfloat16 on CPU, else ``default``.
+
+    Pruning gives every pair its own tensor shapes, and oneDNN builds new bfloat16 kernels for each
+    new shape: measured on KITTI, LighterGlue took 330 ms per pair with pruning against 140 ms on
+    repeated pairs and 210 ms without pruning. float32 and CUDA do not pay this.
+    """
+    if setting == "auto":
+        return -1.0 if device.type == "cpu" and mixed_precision else default
+    if isinstance(setting, (int, float)) and not isinstance(setting, bool):
+        return float(setting)
+    raise ValueError(f"width_confidence must be auto or a number (-1: off), got {setting!r}")
+
+
 def autocast(device: torch.device, enabled: bool):
     """The extractor's mixed precision, the dtypes LightGlue's ``mp`` uses: bfloat16 on CPU, float16 on CUDA."""
     if not enabled:

@@ -13,6 +13,7 @@ from giga.tracking.features.lightglue import (
     autocast,
     image_tensor,
     load_lightglue,
+    point_pruning,
     use_mixed_precision,
 )
 from giga.tracking.features.resize import check_resize_max, downscale, to_original
@@ -34,9 +35,9 @@ class XFeatLighterGlue(LightGlueBackend):
     ``resize_max`` downscales before that. ``mixed_precision`` as in ``DiskLightGlue``.
     """
 
-    def __init__(self, max_keypoints: int = 2048, device: str = "auto", weights: str | None = None,
+    def __init__(self, max_keypoints: int = 1536, device: str = "auto", weights: str | None = None,
                  lighterglue_weights: str | None = None, resize_max: int | None = None,
-                 detection_threshold: float = 0.05, match_threshold: float = 0.1, width_confidence: float = 0.95,
+                 detection_threshold: float = 0.05, match_threshold: float = 0.1, width_confidence: float | str = "auto",
                  mixed_precision: bool | str = "auto"):
         from kornia.feature import XFeat
 
@@ -55,7 +56,9 @@ class XFeatLighterGlue(LightGlueBackend):
         self.xfeat.eval().to(self.device)
         self.matcher = load_lightglue(
             "xfeat", resolve_weights(LIGHTERGLUE_WEIGHTS, lighterglue_weights), self.device,
-            filter_threshold=match_threshold, width_confidence=width_confidence, mp=self.mixed_precision)
+            filter_threshold=match_threshold,
+            width_confidence=point_pruning(width_confidence, 0.95, self.device, self.mixed_precision),
+            mp=self.mixed_precision)
 
     def extract(self, image: np.ndarray) -> Features:
         small, scale = downscale(image, self.resize_max)
