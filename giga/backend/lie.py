@@ -19,10 +19,49 @@ def hat(v: np.ndarray) -> np.ndarray:
     return out
 
 
+def det3(M: np.ndarray) -> np.ndarray:
+    """[B] determinants of [B, 3, 3] matrices (several times faster than numpy's batched LU)."""
+    return _triple(M[:, :, 0], M[:, :, 1], M[:, :, 2])
+
+
 def decompose(S: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(R [B, 3, 3], t [B, 3], s [B]) of [B, 4, 4] Sim(3) matrices."""
-    s = np.cbrt(np.linalg.det(S[:, :3, :3]))
+    s = np.cbrt(det3(S[:, :3, :3]))
     return S[:, :3, :3] / s[:, None, None], S[:, :3, 3], s
+
+
+def _polynomial(a: np.ndarray, b: np.ndarray, c: np.ndarray, phi: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """[B, 3, 3] ``a I + b hat(phi) + c hat(phi)^2``, with ``hat(phi)^2 = phi phi^T - theta^2 I``
+    (no batched matrix product)."""
+    out = (c[:, None, None] * phi[:, :, None]) * phi[:, None, :]
+    out += b[:, None, None] * hat(phi)
+    diagonal = a - c * theta**2
+    for k in range(3):
+        out[:, k, k] += diagonal
+    return out
+
+
+def project(S: np.ndarray) -> np.ndarray:
+    """[B, 4, 4] nearest Sim(3) matrices: rotation blocks made orthonormal, scale kept.
+
+    Poses integrated over thousands of steps, or read from text files (KITTI's ground truth is
+    off by ~1e-6 per pose), drift off the group; every formula here assumes they are on it (off by
+    1e-3 at KITTI 00's end, the analytic gradient was wrong by 10x and LM crawled). Newton-Schulz
+    iterations ``X <- X (3 I - X^T X) / 2`` converge quadratically to the polar factor of a nearly
+    orthonormal block (far cheaper than an SVD per matrix); blocks further off get the SVD.
+    """
+    s = np.cbrt(np.abs(det3(S[:, :3, :3])))
+    X = S[:, :3, :3] / s[:, None, None]
+    for _ in range(3):
+        X = X @ (3.0 * np.eye(3) - np.swapaxes(X, 1, 2) @ X) / 2.0
+    off = np.abs(np.swapaxes(X, 1, 2) @ X - np.eye(3)).max(axis=(1, 2)) > 1e-12
+    if off.any():
+        U, _, Vt = np.linalg.svd(S[off, :3, :3])
+        X[off] = U @ Vt
+    out = np.array(S, dtype=np.float64)
+    out[:, :3, :3] = s[:, None, None] * X
+    out[:, 3] = [0.0, 0.0, 0.0, 1.0]
+    return out
 
 
 def inverse(S: np.ndarray) -> np.ndarray:
@@ -73,18 +112,16 @@ def _coefficients(phi: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.nd
 
 def _V(phi: np.ndarray, sigma: np.ndarray) -> np.ndarray:
     A, B, C = _coefficients(phi, sigma)
-    K = hat(phi)
-    return A[:, None, None] * np.eye(3) + B[:, None, None] * K + C[:, None, None] * (K @ K)
+    return _polynomial(A, B, C, phi, np.linalg.norm(phi, axis=1))
 
 
 def _so3_exp(phi: np.ndarray) -> np.ndarray:
     theta = np.linalg.norm(phi, axis=1)
-    K = hat(phi)
     small = theta < 1e-6
     th = np.where(small, 1.0, theta)
     a = np.where(small, 1.0 - theta**2 / 6.0, np.sin(th) / th)
     b = np.where(small, 0.5 - theta**2 / 24.0, (1.0 - np.cos(th)) / th**2)
-    return np.eye(3) + a[:, None, None] * K + b[:, None, None] * (K @ K)
+    return _polynomial(np.ones_like(theta), a, b, phi, theta)
 
 
 def exp(xi: np.ndarray) -> np.ndarray:
@@ -102,8 +139,22 @@ def log(S: np.ndarray) -> np.ndarray:
     R, t, s = decompose(S)
     phi = _so3_log(R)
     sigma = np.log(s)
-    rho = np.linalg.solve(_V(phi, sigma), t[..., None])[..., 0]
+    rho = solve3(_V(phi, sigma), t)
     return np.concatenate([rho, phi, sigma[:, None]], axis=1)
+
+
+def solve3(M: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """[B, 3] solutions x of ``M x = v`` for [B, 3, 3] ``M``, by Cramer's rule (V is well
+    conditioned: near the identity for the small residuals of a pose graph)."""
+    c0, c1, c2 = M[:, :, 0], M[:, :, 1], M[:, :, 2]
+    x = np.stack([_triple(v, c1, c2), _triple(c0, v, c2), _triple(c0, c1, v)], axis=1)
+    return x / _triple(c0, c1, c2)[:, None]
+
+
+def _triple(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """[B] ``a . (b x c)``."""
+    return (a[:, 0] * (b[:, 1] * c[:, 2] - b[:, 2] * c[:, 1]) + a[:, 1] * (b[:, 2] * c[:, 0] - b[:, 0] * c[:, 2])
+            + a[:, 2] * (b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0]))
 
 
 def adjoint(S: np.ndarray) -> np.ndarray:

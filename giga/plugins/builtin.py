@@ -28,4 +28,6 @@ def giga_components() -> list[ComponentSpec]:
         ComponentSpec("renderer", "giga.render.renderers.TorchRenderer", "pure-torch reference rasteriser (slow)"),
         ComponentSpec("renderer", "giga.render.renderers.GsplatRenderer", "gsplat CUDA rasterisation"),
         ComponentSpec("backend", "giga.backend.sim3.Sim3Backend", "Sim(3) pose graph, giga's own LM"),
+        ComponentSpec("backend", "giga.backend.gtsam_backend.GtsamBackend",
+                      "the same Sim(3) pose graph through gtsam's Similarity3 factors and LM"),
     ]

@@ -13,14 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from giga.backend.pose_graph import Edges
+from giga.backend import lie
+from giga.backend.pose_graph import LOOP_SIGMA, ODOMETRY_SIGMA, Edges, information
 from giga.geometry import inverse, make_pose, so3_exp
-
-
-def information(sigma_translation: float, sigma_rotation_deg: float, sigma_log_scale: float) -> np.ndarray:
-    """[7] diagonal information of a Sim(3) residual from per-component standard deviations."""
-    sigmas = np.array([sigma_translation] * 3 + [np.radians(sigma_rotation_deg)] * 3 + [sigma_log_scale])
-    return 1.0 / sigmas**2
 
 
 def revisits(gt: np.ndarray, radius_m: float = 3.0, min_gap: int = 200, every: int = 10) -> list[tuple[int, int]]:
@@ -42,7 +37,7 @@ def drifting_graph(gt: np.ndarray, loops: list[tuple[int, int]], seed: int = 0, 
     """(drifting initial Sim(3) poses [N, 4, 4], the pose graph) for ground truth ``gt`` [N, 4, 4]."""
     rng = np.random.default_rng(seed)
     n = len(gt)
-    truth = np.asarray(gt, dtype=np.float64)
+    truth = lie.project(np.asarray(gt, dtype=np.float64))  # a text file's rotations are off SO(3) by ~1e-6
     scale_error = scale_drift / max(n - 1, 1) + rng.normal(0.0, scale_walk, n - 1)  # log scale per motion
     yaw = np.radians(rng.normal(0.0, yaw_noise_deg, n - 1))
     odometry = np.stack([
@@ -54,8 +49,9 @@ def drifting_graph(gt: np.ndarray, loops: list[tuple[int, int]], seed: int = 0, 
     for rel in odometry:
         initial.append(initial[-1] @ rel)
     loop_rel = np.stack([inverse(truth[a]) @ truth[b] for a, b in loops]) if loops else np.zeros((0, 4, 4))
-    odometry_info = information(0.02, 0.02, 0.002) if odometry_info is None else odometry_info
-    loop_info = information(0.05, 0.1, 0.01) if loop_info is None else loop_info
+    # by default the information the backends give their edges (conf/backend/*.yaml)
+    odometry_info = information(*ODOMETRY_SIGMA) if odometry_info is None else odometry_info
+    loop_info = information(*LOOP_SIGMA) if loop_info is None else loop_info
     edges = Edges(
         i=np.concatenate([np.arange(n - 1), np.array([a for a, _ in loops], dtype=int)]),
         j=np.concatenate([np.arange(1, n), np.array([b for _, b in loops], dtype=int)]),

@@ -25,24 +25,35 @@ def test_batched_lie_matches_the_single_matrix_helpers(rng):
     assert np.allclose(conj, lie.exp(np.einsum("bij,bj->bi", lie.adjoint(S), x)), atol=1e-10)
 
 
-def test_analytic_jacobians_match_finite_differences_near_the_optimum(rng):
-    from giga.backend.pose_graph import _linearise, _Structure
+@pytest.mark.parametrize(("residual", "atol_b", "atol_H"), [(0.01, 1e-7, 1e-6), (0.2, 2e-3, 1e-2)])
+def test_normal_equations_match_finite_difference_jacobians(rng, residual, atol_b, atol_H):
+    """H and b assembled from the analytic blocks equal J^T W J and J^T W r of a numerical J, on a
+    graph with a fixed node and an edge pointing backwards (its H_ij lands transposed), with small
+    residuals and with the large ones a real graph keeps at its optimum (the bounds fail the
+    first-order Jr^-1 ~ I + ad / 2 by 10x, and are 10x above the second-order form's error)."""
+    from giga.backend.pose_graph import _linearise, _State, _Structure
 
-    poses = lie.exp(rng.normal(size=(2, 7)) * 0.5)
-    measured = (lie.inverse(poses[:1]) @ poses[1:]) @ lie.exp(rng.normal(size=(1, 7)) * 0.01)
-    edges = Edges(np.array([0]), np.array([1]), measured, np.ones((1, 7)))
-    structure = _Structure(edges, np.array([0, 1]), 2)
-    blocks, b = _linearise(poses, edges, structure)
-    r0 = residuals(poses, edges)[0]
+    poses = lie.exp(rng.normal(size=(4, 7)) * 0.5)
+    I, J = np.array([0, 1, 2, 3, 1]), np.array([1, 2, 3, 1, 3])
+    measured = (lie.inverse(poses[I]) @ poses[J]) @ lie.exp(rng.normal(size=(5, 7)) * residual)
+    edges = Edges(I, J, measured, rng.uniform(0.5, 2.0, size=(5, 7)))
+    free_index = np.array([-1, 0, 1, 2])  # node 0 fixed
+    structure = _Structure(edges, free_index, 3)
+    blocks, b = _linearise(_State.at(poses, edges, lie.inverse(measured)), edges, structure)
+    upper = structure.upper(blocks).toarray()
+    H = upper + np.triu(upper, 1).T
+    r0 = residuals(poses, edges).ravel()
     eps = 1e-6
-    J = np.zeros((7, 14))
-    for k in range(14):
+    Jn = np.zeros((len(r0), 21))
+    for k in range(21):
         d = np.zeros((1, 7))
         d[0, k % 7] = eps
         p = poses.copy()
-        p[k // 7] = (poses[k // 7][None] @ lie.exp(d))[0]
-        J[:, k] = (residuals(p, edges)[0] - r0) / eps
-    assert np.allclose(b, J.T @ r0, atol=1e-4)
+        p[1 + k // 7] = (poses[1 + k // 7][None] @ lie.exp(d))[0]
+        Jn[:, k] = (residuals(p, edges).ravel() - r0) / eps
+    W = edges.weight.ravel()
+    assert np.abs(b - Jn.T @ (W * r0)).max() <= atol_b
+    assert np.abs(H - Jn.T @ (W[:, None] * Jn)).max() <= atol_H
 
 
 def test_consistent_graph_stays_put_and_noisy_one_improves(rng):
@@ -69,10 +80,12 @@ def test_kitti00_drift_is_corrected(test_data):
     initial, edges = drifting_graph(gt, revisits(gt), yaw_noise_deg=0.02)
     t = np.arange(len(gt)) * 0.1
     before = evaluate_trajectory(initial, gt, t)["ate_rmse_m"]
-    optimised, _ = optimize(initial, edges)
+    optimised, report = optimize(initial, edges)
     after = evaluate_trajectory(optimised, gt, t)["ate_rmse_m"]
-    print(f"KITTI 00 drifting odometry: ATE {before:.2f} m -> {after:.2f} m")
+    print(f"KITTI 00 drifting odometry: ATE {before:.2f} m -> {after:.2f} m in {report.iterations} iterations")
     assert after <= 0.10 * before
+    # converged on its tolerance well before the cap (off Sim(3), the same graph crawled for 30+)
+    assert report.iterations <= 8
 
 
 class TestSim3BackendContract(BackendContract):
@@ -104,3 +117,39 @@ def test_backend_closes_a_drifting_loop():
     err_after = np.linalg.norm(updates.new_poses[-1][:3, 3] - truth[-1][:3, 3])
     assert err_after < 0.1 * err_before
     assert np.allclose(np.linalg.det(updates.new_poses[:, :3, :3]), 1.0), "poses go back as SE(3)"
+
+
+def test_projection_onto_sim3_matches_the_svd_polar_factor(rng):
+    S = lie.exp(rng.normal(size=(50, 7)) * 0.5)
+    bent = S.copy()
+    bent[:, :3, :3] += rng.normal(size=(50, 3, 3)) * np.where(np.arange(50) < 40, 1e-3, 0.3)[:, None, None]
+    out = lie.project(bent)
+    R = out[:, :3, :3] / np.cbrt(lie.det3(out[:, :3, :3]))[:, None, None]
+    U, _, Vt = np.linalg.svd(bent[:, :3, :3])
+    assert np.allclose(R, U @ Vt, atol=1e-12), "nearly and far off blocks both get the polar factor"
+    assert np.allclose(np.swapaxes(R, 1, 2) @ R, np.eye(3), atol=1e-12)
+    assert np.allclose(lie.project(S), S, atol=1e-12) and np.array_equal(out[:, :3, 3], bent[:, :3, 3])
+
+
+def test_bad_backend_settings_name_the_key():
+    from giga.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="backend.iterations"):
+        Sim3Backend(iterations=0)
+    with pytest.raises(ConfigError, match="backend.odometry_sigma"):
+        Sim3Backend(odometry_sigma=(0.02, 0.0, 0.002))
+
+
+def test_far_start_rejects_overshooting_steps_and_still_reaches_the_optimum():
+    """0.8 rad / 0.8 m off per pose, Gauss-Newton steps overshoot: the damping must grow on each
+    rejection (Nielsen) and LM still land on the exact optimum of a consistent graph."""
+    rng = np.random.default_rng(3)
+    n = 40
+    truth = lie.exp(np.cumsum(rng.normal(size=(n, 7)) * [0.5, 0.1, 1, 0.05, 0.3, 0.05, 0.02], axis=0))
+    I, J = np.concatenate([np.arange(n - 1), [0, 10, 5]]), np.concatenate([np.arange(1, n), [n - 1, 30, 35]])
+    edges = Edges(I, J, lie.inverse(truth[I]) @ truth[J], np.ones((len(I), 7)))
+    start = truth.copy()
+    start[1:] = truth[1:] @ lie.exp(rng.normal(size=(n - 1, 7)) * 0.8)
+    out, report = optimize(start, edges, iterations=100)
+    assert report.rejected > 0, "the start must be far enough for steps to fail"
+    assert report.cost_after < 1e-20 and np.allclose(out, truth, atol=1e-9)
