@@ -120,6 +120,10 @@ class LoopDetector(Component, ABC):
         Returns verified candidates (with ``match_T_query`` set) ready for the backend.
         """
 
+    def drain(self) -> list[LoopCandidate]:
+        """Wait for detection still running in the background; return the candidates it verified since."""
+        return []
+
 
 class Backend(Component, ABC):
     """Optimises keyframe poses over odometry and loop constraints."""

@@ -6,6 +6,7 @@
       if keyframe: map.insert; backend.add_keyframe; loop.add_keyframe -> backend.add_loop
                    backend.optimize -> PoseUpdates -> keyframe poses, map.apply_pose_updates
                    map.optimize(window, renderer)
+    end of sequence: loop.drain (loops verified in the background) -> backend.add_loop, backend.optimize
       callbacks see every record, keyframe, loop and update
 
 The pipeline owns the keyframes and the poses. A frame's pose is stored relative to its reference
@@ -149,6 +150,9 @@ class Pipeline:
         try:
             for frame in frames:
                 self._step(frame, result)
+            if self.c.loop is not None:  # loops still being verified in the background
+                self._loops(self.c.loop.drain(), result)
+                self._optimize(result)
         except BaseException as exc:  # keep what was computed; the caller writes it out
             result.error = f"{type(exc).__name__}: {exc}"
             result.error_traceback = traceback.format_exc()
@@ -199,26 +203,30 @@ class Pipeline:
 
     def _context(self, result: RunResult) -> TrackingContext:
         if not result.frames:
-            return TrackingContext(render=self._render_fn())
+            return TrackingContext(**self._map_hooks())
         last = result.frames[-1]
         kf_pose = result.keyframe_poses[-1]
         return TrackingContext(
             previous_pose=result.keyframe_poses[last.keyframe_id] @ last.ref_T_cam,
             keyframe_pose=kf_pose,
             keyframe_index=result.keyframes[-1].frame.index,
-            render=self._render_fn(),
+            **self._map_hooks(),
         )
 
-    def _render_fn(self):
+    def _map_hooks(self) -> dict[str, Any]:
+        """The context's map hooks (``render``, ``gaussians``, ``rasterize``); empty without a map."""
         if self.c.map is None or self.c.renderer is None:
-            return None
+            return {}
         m, r = self.c.map, self.c.renderer
 
         def render(pose: np.ndarray, intrinsics):
             camera = Camera(pose, intrinsics)
             return r.render(m.gaussians_for(camera), camera)
 
-        return render
+        def gaussians(pose: np.ndarray, intrinsics):
+            return m.gaussians_for(Camera(pose, intrinsics))
+
+        return {"render": render, "gaussians": gaussians, "rasterize": r.render}
 
     # -- one keyframe ----------------------------------------------------------------------
     def _keyframe(self, kf: Keyframe, result: RunResult) -> None:
@@ -228,18 +236,24 @@ class Pipeline:
         if self.c.backend is not None:
             self.c.backend.add_keyframe(kf)
         if self.c.loop is not None:
-            for candidate in self.c.loop.add_keyframe(kf):
-                result.loops.append(candidate)
-                self._emit("on_loop", result, candidate)
-                if self.c.backend is not None:
-                    self.c.backend.add_loop(candidate)
+            self._loops(self.c.loop.add_keyframe(kf), result)
+        self._optimize(result)
+        if self.c.map is not None and self.c.renderer is not None:
+            losses = self.c.map.optimize(self._window(result), self.c.renderer)
+            result.map_stats.append({"keyframe": kf.id, **(losses or {}), **self.c.map.stats()})
+
+    def _loops(self, candidates: list[LoopCandidate], result: RunResult) -> None:
+        for candidate in candidates:
+            result.loops.append(candidate)
+            self._emit("on_loop", result, candidate)
+            if self.c.backend is not None:
+                self.c.backend.add_loop(candidate)
+
+    def _optimize(self, result: RunResult) -> None:
         if self.c.backend is not None:
             updates = self.c.backend.optimize()
             if updates is not None and len(updates):
                 self._apply(updates, result)
-        if self.c.map is not None and self.c.renderer is not None:
-            losses = self.c.map.optimize(self._window(result), self.c.renderer)
-            result.map_stats.append({"keyframe": kf.id, **(losses or {}), **self.c.map.stats()})
 
     def _apply(self, updates: PoseUpdates, result: RunResult) -> None:
         for kf_id, pose in zip(updates.keyframe_ids, updates.new_poses, strict=True):

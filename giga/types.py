@@ -102,6 +102,11 @@ class TrackingContext:
     keyframe_pose: np.ndarray | None = None  # [4, 4] world_T_cam of the last keyframe
     keyframe_index: int | None = None  # frame index of the last keyframe
     render: Any = None  # callable(pose, intrinsics) -> RenderOutput, when a map exists
+    # For trackers that differentiate through the renderer (photometric): the map's Gaussians seen
+    # from a pose, detached (callable(pose, intrinsics) -> Gaussians), and the renderer itself as a
+    # function (callable(Gaussians, Camera) -> RenderOutput). Both None without map and renderer.
+    gaussians: Any = None
+    rasterize: Any = None
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,31 @@
+"""Points for the map to grow from when there is no depth model (MonoGS's monocular mode).
+
+MonoGS starts a monocular map at a constant depth with noise and seeds later keyframes from the
+rendered depth, using the rendered median where the map is not yet opaque. The points go to the
+map as the keyframe's landmarks (camera frame, tracker units), on a pixel grid.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from giga.render.renderers import expected_depth
+from giga.types import Intrinsics, RenderOutput
+
+
+def seed_landmarks(out: RenderOutput | None, K: Intrinsics, stride: int, initial_depth: float, noise: float,
+                   min_alpha: float, rng: np.random.Generator) -> np.ndarray:
+    """[N, 3] float32 camera-frame points, one per ``stride`` x ``stride`` pixels of the view ``K``."""
+    v, u = np.mgrid[stride // 2:K.height:stride, stride // 2:K.width:stride].reshape(2, -1)
+    z = np.full(len(u), float(initial_depth))
+    if out is not None:
+        with torch.no_grad():
+            rendered = expected_depth(out, min_alpha).cpu().numpy()
+        known = rendered > 0
+        if known.any():
+            z = np.full(len(u), float(np.median(rendered[known])))
+            sampled = rendered[v, u]
+            z = np.where(sampled > 0, sampled, z)
+    z = z * np.exp(noise * rng.standard_normal(len(z)))  # MonoGS's depth noise, multiplicative
+    return np.stack([(u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z], axis=1).astype(np.float32)
