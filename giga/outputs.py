@@ -51,6 +51,8 @@ def write_run(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dic
         write_trajectories(run_dir, result.timestamps(), result.poses(), result.keyframe_mask(), result.gt_poses())
     if cfg.eval.image_metrics:
         metrics.update(_image_metrics(result, components, cfg, run_dir / "renders"))
+    if result.loops:
+        _loop_pictures(run_dir / "loops", result, components)
     if components.map is not None and cfg.output.save_map and n:
         metrics["map_file"] = _save_map(components.map, run_dir)
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2))
@@ -67,6 +69,15 @@ def _image_metrics(result, components, cfg, renders_dir: Path) -> dict:
     except Exception as exc:  # evaluation must not lose the trajectory
         log.exception("image evaluation failed")
         return {"psnr": None, "ssim": None, "lpips": None, "image_metrics_note": f"failed: {exc}"}
+
+
+def _loop_pictures(folder: Path, result, components) -> None:
+    from giga.loop.pictures import write_loop_pictures
+
+    try:
+        write_loop_pictures(folder, result.keyframes, result.loops, getattr(components.loop, "loop_matches", None))
+    except Exception:  # a picture must not lose the run's outputs
+        log.exception("writing the loop pictures failed")
 
 
 def _save_map(map_, run_dir: Path) -> str | None:

@@ -1,0 +1,22 @@
+# Bag-of-words loop detection (DBoW2-style, pure Python) with geometric verification; runs on a
+# background thread beside tracking. Authors' defaults (REFERENCE.md) where they give one.
+_target_: giga.loop.dbow.DBoWLoopDetector
+vocabulary: null          # a .npz from `giga-vocab`; null: giga's own, trained from its synthetic street and cached
+vocabulary_k: 10          # built-in vocabulary: branching factor of the tree (DBoW2's usual 10)
+vocabulary_depth: 4       # built-in vocabulary: levels (10^4 words at most; trained in seconds)
+n_features: 500           # ORB features per keyframe (authors: 500)
+image_scale: 0.5          # ORB on half-size images (authors) ...
+min_width: 480            # ... but not below this width: small images keep enough features
+top_k: 4                  # best database entries kept per query (authors: top-4)
+min_gap: 50               # a match is at least this many keyframes older than the query (authors: 50)
+min_score: 0.034          # absolute L1 score gate (authors' value, set for a ~1M-word vocabulary; inert for small ones)
+min_relative_score: 0.8   # score / score against the previous keyframe (DBoW2's normalised score; vocabulary-independent)
+consecutive_hits: 3       # a candidate must be found by this many consecutive queries (authors: 3)
+consistency_radius: 3     # ... each within this many keyframes of the previous one's match
+nms_radius: 25            # no second loop within this many keyframes of an accepted one, at both ends (authors: 25)
+match_ratio: 0.8          # verification: Lowe ratio of the ORB matches
+min_inliers: 30           # verification: fewer PnP / essential-matrix inliers reject the candidate
+min_inlier_ratio: 0.3     # verification: and so does an inlier fraction below this
+ransac_threshold_px: 2.0  # verification: RANSAC reprojection threshold, full-resolution pixels
+max_depth_m: 50.0         # verification: depth beyond this is not used for PnP (far depth is noisy)
+asynchronous: true        # detect on a background thread; false: in the caller (deterministic, for tests)

@@ -1,0 +1,159 @@
+"""Loop detector ``dbow``: bag-of-words retrieval (DBoW2-style), consistency checks, geometric check.
+
+Per keyframe: ORB features, a TF-IDF vector, a top-k query of the inverted index among keyframes
+at least ``min_gap`` older; candidates must score ``min_score`` (absolute, the authors' gate) and
+``min_relative_score`` times the score against the previous keyframe (DBoW2/ORB-SLAM's normalised
+score, which unlike an absolute score does not depend on the vocabulary's size); a candidate must
+then be found by ``consecutive_hits`` consecutive queries within ``consistency_radius`` keyframes
+of each other, must not repeat an accepted loop (non-maximum suppression within ``nms_radius``
+keyframes of both its ends), and must pass geometric verification (``giga.loop.verify``).
+
+With ``asynchronous`` the work runs on a background thread: ``add_keyframe`` queues the keyframe
+and returns the loops verified so far, ``drain`` the rest at the end of the sequence.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from giga.errors import ConfigError
+from giga.interfaces import LoopDetector
+from giga.loop.database import InvertedIndex
+from giga.loop.features import KeyframeFeatures, OrbSettings, extract_orb
+from giga.loop.nms import suppressed
+from giga.loop.verify import Verification, VerifySettings, verify
+from giga.loop.vocabulary import BowVector, Vocabulary, l1_score
+from giga.loop.worker import BackgroundWorker
+from giga.types import Keyframe, LoopCandidate
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class _Entry:
+    keyframe: Keyframe
+    features: KeyframeFeatures
+    bow: BowVector
+
+
+def _check(ok: bool, key: str, message: str) -> None:
+    if not ok:
+        raise ConfigError(f"loop.{key}: {message}")
+
+
+class DBoWLoopDetector(LoopDetector):
+    def __init__(self, vocabulary: str | None = None, vocabulary_k: int = 10, vocabulary_depth: int = 4,
+                 n_features: int = 500, image_scale: float = 0.5, min_width: int = 480, top_k: int = 4,
+                 min_gap: int = 50, min_score: float = 0.034, min_relative_score: float = 0.8,
+                 consecutive_hits: int = 3, consistency_radius: int = 3, nms_radius: int = 25,
+                 match_ratio: float = 0.8, min_inliers: int = 30, min_inlier_ratio: float = 0.3,
+                 ransac_threshold_px: float = 2.0, max_depth_m: float = 50.0, asynchronous: bool = True):
+        _check(top_k >= 1, "top_k", f"must be >= 1, got {top_k}")
+        _check(min_gap >= 1, "min_gap", f"must be >= 1 keyframe, got {min_gap}")
+        _check(consecutive_hits >= 1, "consecutive_hits", f"must be >= 1, got {consecutive_hits}")
+        _check(consistency_radius >= 0 and nms_radius >= 0, "nms_radius",
+               "nms_radius and consistency_radius must be >= 0")
+        _check(0 <= min_score <= 1 and min_relative_score >= 0, "min_score",
+               "min_score must be in [0, 1] and min_relative_score >= 0")
+        try:
+            self.orb = OrbSettings(n_features=n_features, scale=image_scale, min_width=min_width)
+            self.verify_settings = VerifySettings(match_ratio, min_inliers, min_inlier_ratio, ransac_threshold_px,
+                                                  max_depth_m=max_depth_m, orb=self.orb)
+        except ValueError as exc:
+            raise ConfigError(f"loop: {exc}") from None
+        if vocabulary:
+            self.vocabulary = Vocabulary.load(vocabulary)
+        else:
+            from giga.loop.default_vocabulary import default_vocabulary
+
+            self.vocabulary = default_vocabulary(vocabulary_k, vocabulary_depth, self.orb)
+        self.top_k, self.min_gap, self.min_score = top_k, min_gap, min_score
+        self.min_relative_score, self.consecutive_hits = min_relative_score, consecutive_hits
+        self.consistency_radius, self.nms_radius = consistency_radius, nms_radius
+        self.index = InvertedIndex(self.vocabulary.n_words)
+        self._entries: list[_Entry] = []
+        self._streaks: dict[int, int] = {}  # match id -> consecutive hits, for the previous query
+        self._accepted: list[LoopCandidate] = []
+        #: (query_id, match_id) -> ([n, 2] query pixels, [n, 2] match pixels) of the inliers, for the loop pictures.
+        self.loop_matches: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+        self.rejected: list[tuple[int, int, str]] = []  # (query, match, reason) of failed verifications
+        self._worker = BackgroundWorker(self._process) if asynchronous else None
+
+    def describe(self) -> str:
+        return f"{super().describe()}({self.vocabulary.n_words} words)"
+
+    # -- interface ---------------------------------------------------------------------------
+    def add_keyframe(self, keyframe: Keyframe) -> list[LoopCandidate]:
+        if self._worker is None:
+            return self._process(keyframe)
+        return self._worker.submit(keyframe)
+
+    def drain(self) -> list[LoopCandidate]:
+        return [] if self._worker is None else self._worker.drain()
+
+    def close(self) -> None:
+        if self._worker is not None:
+            self._worker.close()
+
+    # -- one keyframe (on the worker thread when asynchronous) -----------------------------------
+    def _process(self, kf: Keyframe) -> list[LoopCandidate]:
+        if kf.id != len(self._entries):
+            raise ValueError(f"keyframes must arrive in order: expected {len(self._entries)}, got {kf.id}")
+        features = extract_orb(kf.frame.image, self.orb)
+        entry = _Entry(kf, features, self.vocabulary.bow(features.descriptors))
+        found = self._detect(entry)
+        self._entries.append(entry)
+        self.index.add(entry.bow)
+        return found
+
+    def candidates(self, entry: _Entry) -> list[tuple[int, float]]:
+        """(match id, score) of the older keyframes that pass the score gates, best first."""
+        below = entry.keyframe.id - self.min_gap + 1
+        if below <= 0:
+            return []
+        prev = l1_score(entry.bow, self._entries[-1].bow) if self._entries else 0.0
+        floor = max(self.min_score, self.min_relative_score * prev)
+        return [(m, s) for m, s in self.index.query(entry.bow, self.top_k, below=below) if s >= floor]
+
+    def _detect(self, entry: _Entry) -> list[LoopCandidate]:
+        q = entry.keyframe.id
+        candidates = self.candidates(entry)
+        streaks = {}
+        for m, _ in candidates:
+            earlier = [n for pm, n in self._streaks.items() if abs(pm - m) <= self.consistency_radius]
+            streaks[m] = 1 + max(earlier, default=0)
+        self._streaks = streaks
+        for m, score in candidates:
+            if streaks[m] < self.consecutive_hits or suppressed(self._accepted, q, m, self.nms_radius):
+                continue
+            result = self._verify(entry, self._entries[m])
+            if result.accepted:
+                loop = LoopCandidate(q, m, score, result.match_T_query, result.inliers)
+                self._accepted.append(loop)
+                self.loop_matches[(q, m)] = result.pixels
+                log.info("loop: keyframe %d sees keyframe %d (score %.3f, %d inliers, %s)", q, m, score,
+                         result.inliers, result.reason)
+                return [loop]
+            self.rejected.append((q, m, result.reason))
+            log.debug("loop candidate %d -> %d rejected: %s", q, m, result.reason)
+        return []
+
+    def _verify(self, query: _Entry, match: _Entry) -> Verification:
+        return verify(query.keyframe, query.features, match.keyframe, match.features, self.verify_settings,
+                      baseline=self._spacing(match.keyframe.id))
+
+    def verify_pair(self, query: Keyframe, match: Keyframe) -> Verification:
+        """Geometric verification of any two keyframes (not added to the database)."""
+        entries = [_Entry(kf, f, BowVector(np.zeros(0, np.int32), np.zeros(0)))
+                   for kf, f in ((query, extract_orb(query.frame.image, self.orb)),
+                                 (match, extract_orb(match.frame.image, self.orb)))]
+        return self._verify(*entries)
+
+    def _spacing(self, kf_id: int, around: int = 5) -> float:
+        """Median distance between consecutive keyframes near ``kf_id``: the essential-matrix baseline."""
+        poses = [e.keyframe.pose for e in self._entries[max(0, kf_id - around): kf_id + around + 1]]
+        steps = [np.linalg.norm(b[:3, 3] - a[:3, 3]) for a, b in zip(poses, poses[1:], strict=False)]
+        return float(np.median(steps)) if steps else 1.0
