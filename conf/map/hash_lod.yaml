@@ -10,7 +10,10 @@ hidden_dim: 32                             # width of the decoder MLPs
 render_width: 480                          # pixels; height in proportion, never wider than the frame
 pixel_subsample: 26                        # new anchors from 1 in this many valid depth pixels
 band_slack: 0.05                           # a level takes points up to 5 % outside its band
-initial_opacity: 0.1
+initial_opacity: 0.5                       # the reference's 0.1 starts its stacked offsets faint; giga's start on pixels
+coverage_alpha: 0.0                        # > 0: a keyframe adds points only where the map renders thinner than this (0: every new voxel, the paper)
+fill_landmarks: true                       # depth=none: draw from a depth map interpolated between the tracker's landmarks (false: the landmarks)
+sky_distance: 1000.0                       # metres: invalid pixels of a dense depth map (the synthetic sky) become points this far; 0: off
 iterations: 100                            # optimiser steps per keyframe over the window
 lambda_l1: 0.95
 lambda_dssim: 0.0                          # paper's D-SSIM term; off in the authors' code
@@ -26,9 +29,11 @@ lr_mlp_opacity: 0.002
 lr_mlp_covariance: 0.004
 lr_mlp_color: 0.008
 lr_appearance: 0.05
+lr_base_color: 0.01                        # per-Gaussian base colour logits (giga's; the MLP's colour is added to them)
 # per-keyframe exposure (log gain, bias), the first keyframe's fixed; slower than the reference's 0.01,
 # since the decoded colours start grey and fast exposures soak up what the colours must learn
 lr_exposure: 0.001
 update_batch: 65536                        # anchors per batch of a loop-closure update and of export
+threads: null                              # torch and rasteriser threads while mapping (null: leave them as they are)
 device: ${device}
 seed: ${seed}

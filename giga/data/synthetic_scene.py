@@ -2,9 +2,12 @@
 
 A ring road (a rounded rectangle) is lined on both sides with axis-aligned box buildings; the
 ground is the plane ``y = GROUND_Y`` (world y points down, the camera rides 1.65 m above the road
-like KITTI's) and whatever no ray hits is sky, infinitely far. Layout, colours and noise all come
-from one seed, and textures are functions of world position, so a place looks the same whenever
-it is revisited while different places differ (window rhythms, blinds, shop signs, paint).
+like KITTI's) and whatever no ray hits is sky, infinitely far. Optionally a ring of hills far
+around the block (``hills_distance``) and lower buildings (``building_height``) give views with
+distant content: a long street, for the level-of-detail experiments; the defaults draw neither.
+Layout, colours and noise all come from one seed, and textures are functions of world position,
+so a place looks the same whenever it is revisited while different places differ (window rhythms,
+blinds, shop signs, paint).
 
 The camera only yaws: then every image column is a vertical plane of rays with one horizontal
 direction, buildings are intersected per column in 2D, and only the choice among a column's hits
@@ -14,6 +17,7 @@ z-depths, so the depth map is exact by construction.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import cv2
@@ -213,15 +217,49 @@ def _unit(h: np.ndarray, shift: int) -> np.ndarray:
     return ((h >> np.uint32(shift)) & np.uint32(1023)).astype(np.float32) / 1024.0
 
 
+@dataclass(frozen=True)
+class Hills:
+    """A vertical ring of radius ``distance`` around the block centre whose top follows a few
+    seeded waves of azimuth: a horizon of hills between ``height`` / 4 and ``height`` metres."""
+
+    centre_x: float
+    distance: float
+    height: float
+    phases: np.ndarray  # [HILL_WAVES]
+
+    def top(self, azimuth: np.ndarray) -> np.ndarray:
+        waves = sum(np.sin((i + 2) * azimuth + p) / (i + 2) for i, p in enumerate(self.phases))
+        return self.height * (0.625 + 0.375 * np.clip(waves, -1.0, 1.0))
+
+    def hit(self, centre, dx: np.ndarray, dz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per column: z-depth where its rays meet the ring (the camera is inside it) and the
+        hill top there (metres above the road)."""
+        ox, oz = centre[0] - self.centre_x, centre[2]
+        a, b, c = dx * dx + dz * dz, ox * dx + oz * dz, ox * ox + oz * oz - self.distance ** 2
+        t = (-b + np.sqrt(b * b - a * c)) / a
+        return t, self.top(np.arctan2(oz + t * dz, ox + t * dx))
+
+
+HILL_WAVES = 5
+
+
 class Street:
     """The block of one seed: path, buildings, noise; renders any upright camera pose."""
 
-    def __init__(self, perimeter: float, seed: int):
+    def __init__(self, perimeter: float, seed: int, building_height: float = 1.0, hills_distance: float = 0.0,
+                 hills_height: float = 40.0):
         rng = np.random.default_rng(seed)
         self.ring = Ring.with_perimeter(perimeter)
         self.buildings = make_buildings(self.ring, rng)
+        if building_height != 1.0:
+            self.buildings = dataclasses.replace(self.buildings, height=self.buildings.height * building_height)
+            self.buildings.style[STYLE.index("height")] *= building_height
         self.noise = noise_textures(rng)
         self.wobble = rng.uniform(-1.0, 1.0, 4) * [0.15, 0.08, 0.012, 0.008]  # m, m, rad, rad
+        self.hills = None
+        if hills_distance > 0:  # their own generator: the block of a seed does not change
+            phases = np.random.default_rng([seed, 1]).uniform(0, 2 * np.pi, HILL_WAVES)
+            self.hills = Hills(self.ring.centre_x, float(hills_distance), float(hills_height), phases)
 
     def poses(self, s: np.ndarray) -> np.ndarray:
         """[N, 4, 4] world_T_cam after ``s`` metres: the path plus a periodic weave and yaw wobble.
@@ -263,17 +301,27 @@ class Street:
         to_ground = np.where(b > 0, (GROUND_Y - centre[1]) / np.maximum(b, 1e-9), np.inf).astype(np.float32)
         facade = lam < np.repeat(to_ground, W)
         ground = ~facade & np.repeat(b > 0, W)
-        depth = np.where(facade, lam, np.where(ground, np.repeat(to_ground, W), 0.0)).astype(np.float32)
+        hill = np.zeros_like(facade)
+        if self.hills is not None:
+            t_hill, top = self.hills.hit(centre, dx, dz)  # [W]
+            below_top = b[:, None] >= (GROUND_Y - top - centre[1]) / t_hill  # [H, W]
+            hill = (~facade & below_top.ravel() & (np.tile(t_hill, H) < np.repeat(to_ground, W)))
+            lam = np.where(hill, np.tile(t_hill, H), lam)
+            ground &= ~hill
+        depth = np.where(facade | hill, lam, np.where(ground, np.repeat(to_ground, W), 0.0)).astype(np.float32)
         if not colour:
             return None, depth.reshape(H, W)
         rgb = np.empty((3, H * W), np.float32)
-        f, g, s = np.flatnonzero(facade), np.flatnonzero(ground), np.flatnonzero(~facade & ~ground)
+        f, g, s = np.flatnonzero(facade), np.flatnonzero(ground), np.flatnonzero(~facade & ~ground & ~hill)
         j = flat[f]
         height = (GROUND_Y - centre[1]) - depth.reshape(H, W) * b[:, None]
         rgb[:, f] = self._facades([np.take(x, j) for x in self._bays(box, along, face)], np.take(height, f))
         reach = np.where(b > 0, to_ground, 0.0)[:, None]  # finite everywhere, used on ground pixels only
         x, z = centre[0] + reach * dx, centre[2] + reach * dz
         rgb[:, g] = self._ground(np.take(x, g), np.take(z, g), np.take(depth, g))
+        if hill.any():
+            k = np.flatnonzero(hill)
+            rgb[:, k] = self._hills(np.take(height, k), np.arctan2(dx, dz)[k % W])
         rows, cs = np.divmod(s, W)
         rgb[:, s] = self._sky(np.arctan2(dx, dz)[cs], -b[rows] / np.hypot(a, 1.0)[cs])
         return rgb.reshape(3, H, W).transpose(1, 2, 0), depth.reshape(H, W)
@@ -389,6 +437,13 @@ class Street:
         light = np.where(road, np.where(paint, 0.82 + 0.05 * grain, asphalt), np.where(
             kerb, 0.72 + 0.03 * grain, 0.52 + 0.12 * flag + 0.03 * grain - 0.2 * joint * fade))
         return np.take(GROUND_TINTS, material, axis=1) * light
+
+    def _hills(self, height: np.ndarray, azimuth: np.ndarray) -> np.ndarray:
+        """[3, N] wooded slopes: green, darker and bluer with haze toward their foot, mottled."""
+        mottle = _sample(self.noise[1], azimuth * (4 * NOISE_SIZE / (2 * np.pi)), height * 4.0)
+        green = np.array([[0.30], [0.42], [0.24]], np.float32)
+        light = 0.85 + 0.1 * mottle + 0.3 * np.clip(height / self.hills.height, 0.0, 1.0)
+        return green * light
 
     def _sky(self, azimuth: np.ndarray, elevation: np.ndarray) -> np.ndarray:
         """[3, N] blue toward the zenith, hazy at the horizon, faint clouds fixed to world directions."""

@@ -5,6 +5,10 @@ Input per anchor: feature (32) + view direction (3) + log(1 + distance) (1) + le
 distance: both are given here. Colour also sees the keyframe's appearance embedding (64).
 Opacity: tanh, Gaussians with opacity <= 0 are dropped. Covariance: 7 per Gaussian, scale =
 anchor scale[3:] * sigmoid, quaternion normalised. Centre = anchor + offset * anchor scale[:3].
+Colour: sigmoid(MLP + a base colour logit per Gaussian). The base colours (not in the reference)
+start at the colours of the pixels the Gaussians start on (``giga.mapping.patches``) and the MLP's
+output starts near zero, so a new anchor draws its pixels at once instead of a grey that thousands
+of steps must correct; the MLP learns view- and appearance-dependent changes on top.
 """
 
 from __future__ import annotations
@@ -30,18 +34,20 @@ class AnchorDecoder(nn.Module):
         self.k = n_offsets
         self.opacity = _mlp(n_in, hidden, n_offsets, nn.Tanh())
         self.covariance = _mlp(n_in, hidden, 7 * n_offsets, None)
-        self.color = _mlp(n_in + appearance_dim, hidden, 3 * n_offsets, nn.Sigmoid())
-        with torch.no_grad():  # new anchors start as faint blobs (the reference's opacity 0.1)
+        self.color = _mlp(n_in + appearance_dim, hidden, 3 * n_offsets, None)
+        with torch.no_grad():  # new anchors start as faint blobs (the reference's opacity 0.1) ...
             self.opacity[2].weight.mul_(0.1)
             self.opacity[2].bias.fill_(math.atanh(initial_opacity))
+            self.color[2].weight.mul_(0.1)  # ... in their base colour
+            self.color[2].bias.zero_()
 
     def forward(self, feature: torch.Tensor, direction: torch.Tensor, distance: torch.Tensor, level: torch.Tensor,
-                appearance: torch.Tensor):
-        """feature [N, F], direction [N, 3] unit, distance [N], level [N] in [0, 1], appearance [N, A]
-        -> opacity [N, k], scale factor [N, k, 3] in (0, 1), quaternion [N, k, 4] unit (wxyz),
-        colour [N, k, 3]."""
+                appearance: torch.Tensor, base_color: torch.Tensor):
+        """feature [N, F], direction [N, 3] unit, distance [N], level [N] in [0, 1], appearance [N, A],
+        base colour logits [N, k, 3] -> opacity [N, k], scale factor [N, k, 3] in (0, 1), quaternion
+        [N, k, 4] unit (wxyz), colour [N, k, 3]."""
         x = torch.cat([feature, direction, torch.log1p(distance)[:, None], level[:, None]], dim=1)  # [N, F+5]
         opacity = self.opacity(x)
         cov = self.covariance(x).view(-1, self.k, 7)
-        color = self.color(torch.cat([x, appearance], dim=1)).view(-1, self.k, 3)
+        color = torch.sigmoid(self.color(torch.cat([x, appearance], dim=1)).view(-1, self.k, 3) + base_color)
         return opacity, torch.sigmoid(cov[..., :3]), nn.functional.normalize(cov[..., 3:], dim=-1), color

@@ -8,8 +8,9 @@ parameters and Adam state as they were).
 
 from __future__ import annotations
 
+import contextlib
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import torch
@@ -24,6 +25,22 @@ from giga.types import Gaussians, RenderOutput
 class Decoded:
     gaussians: Gaussians
     rows: dict[str, torch.Tensor]  # row space -> int64 indices of the ParamSet rows a step may change
+
+
+@contextlib.contextmanager
+def torch_threads(n: int | None) -> Iterator[None]:
+    """torch's (and the CPU rasteriser's OpenMP) thread count set to ``n`` inside, restored after;
+    None leaves it. On a CPU shared with other work a second thread that is preempted stalls every
+    parallel op, and one thread is faster (measured in docs/benchmarks.md)."""
+    if n is None:
+        yield
+        return
+    before = torch.get_num_threads()
+    torch.set_num_threads(int(n))
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
 
 
 def _union(rows: list[dict[str, torch.Tensor]]) -> dict[str, torch.Tensor]:

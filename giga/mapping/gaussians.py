@@ -95,8 +95,7 @@ class GaussianMap(MapRepresentation):
         view = self._views.view(keyframe)
         u, v = torch.as_tensor(points.pixels.T, device=self.device)
         color = view.image[v, u].clamp(0.01, 0.99)  # [n, 3]
-        K = points.intrinsics
-        radius = 0.5 * points.depth * np.sqrt(self.pixel_subsample) / (0.5 * (K.fx + K.fy))
+        radius = 0.5 * points.spacing
         n = len(points.world)
         f32 = dict(dtype=torch.float32, device=self.device)
         self.params.append("means", torch.as_tensor(points.world, **f32))

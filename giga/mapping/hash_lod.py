@@ -4,7 +4,17 @@ Each level l has a voxel size eps_l and a camera-distance band; a keyframe adds 
 only from its points inside that band (5 % slack), one per voxel not yet in the level's hash table.
 An anchor holds a feature, 6 log-scales (3 for its offsets, 3 bounding its Gaussians' scales), k
 offsets, its level and the keyframe that created it; shared MLPs (``AnchorDecoder``) decode it into
-k Gaussians for a view. A view decodes only the anchors its LoD mask selects (``giga.mapping.lod``).
+k Gaussians for a view. A view decodes only the anchors its LoD mask selects (``giga.mapping.lod``),
+and renders only the Gaussians whose opacity reaches the rasterisers' 1/255 (weaker ones change no
+pixel and get no gradient, so dropping them is exact; Scaffold-GS drops opacity <= 0). A new
+anchor's k Gaussians start on the k pixels around the pixel that made it, in their colours
+(``giga.mapping.patches``), each about as wide as the gap between those pixels; the offset scale is
+the spacing of the drawn points (the voxel size where that is larger), as Scaffold-GS sizes anchors
+by their neighbours' distance. With ``coverage_alpha`` > 0 a keyframe adds points only where the
+map, rendered from it, is thinner than that alpha or lies more than ``COVERAGE_DEPTH`` behind the
+point (MonoGS's silhouette rule): the paper adds every new voxel, and since a voxel is finer than
+the drawn points' spacing, each keyframe would cover again what the map already draws. The render
+uses the renderer of the last ``optimize`` call (the interface's ``insert`` takes none).
 Appearance embeddings and exposures are rows per keyframe, appended as keyframes arrive, so there is
 no fixed-size table to overflow on long sequences.
 
@@ -28,18 +38,22 @@ from giga.device import resolve_device
 from giga.errors import ConfigError
 from giga.interfaces import MapRepresentation, Renderer
 from giga.mapping.decoders import AnchorDecoder
-from giga.mapping.expansion import keyframe_points, level_of_points
-from giga.mapping.fitting import Decoded, fit
+from giga.mapping.expansion import Points, keyframe_points, level_of_points
+from giga.mapping.fitting import Decoded, fit, torch_threads
 from giga.mapping.keyframes import KeyframeRows, corrected_batches
 from giga.mapping.lod import frustum_visible, lod_mask
 from giga.mapping.losses import LossWeights, mapping_loss, refine_loss
 from giga.mapping.params import ParamSet
+from giga.mapping.patches import pixel_patches
 from giga.mapping.ply import load_ply, save_ply
 from giga.mapping.spatial_hash import VoxelHashTable
 from giga.mapping.views import View, ViewCache
+from giga.render.rasterize_torch import ALPHA_MIN
 from giga.types import Camera, Gaussians, Keyframe, PoseUpdates
 
 __all__ = ["HashLoDMap", "load_ply"]
+
+COVERAGE_DEPTH = 0.2  # a point this much (relative) in front of the rendered surface is new
 
 
 def level_config(voxel_sizes, bands, levels: int | None) -> tuple[list[float], list[float]]:
@@ -73,7 +87,10 @@ class HashLoDMap(MapRepresentation):
         render_width: int = 480,
         pixel_subsample: int = 26,
         band_slack: float = 0.05,
-        initial_opacity: float = 0.1,
+        initial_opacity: float = 0.5,
+        sky_distance: float = 0.0,
+        coverage_alpha: float = 0.0,
+        fill_landmarks: bool = False,
         iterations: int = 100,
         lambda_l1: float = 0.95,
         lambda_dssim: float = 0.0,
@@ -89,8 +106,10 @@ class HashLoDMap(MapRepresentation):
         lr_mlp_covariance: float = 0.004,
         lr_mlp_color: float = 0.008,
         lr_appearance: float = 0.05,
+        lr_base_color: float = 0.01,
         lr_exposure: float = 0.001,
         update_batch: int = 1 << 16,
+        threads: int | None = None,
         device: str = "auto",
         seed: int = 0,
     ):
@@ -103,7 +122,11 @@ class HashLoDMap(MapRepresentation):
         self.voxel_sizes, self.bands = sizes, band_list
         self.k, self.feature_dim = int(n_offsets), int(feature_dim)
         self.render_width, self.pixel_subsample, self.band_slack = int(render_width), int(pixel_subsample), band_slack
+        self.sky_distance, self.coverage_alpha = float(sky_distance), float(coverage_alpha)
+        self.fill_landmarks = bool(fill_landmarks)
+        self._renderer: Renderer | None = None  # the last optimize call's, for coverage_alpha
         self.iterations, self.update_batch, self.seed = int(iterations), int(update_batch), int(seed)
+        self.threads = threads
         self.weights = LossWeights(lambda_l1, lambda_dssim, lambda_depth, lambda_iso, lambda_smooth)
         self.lr_offset, self.lr_offset_final, self.lr_offset_steps = lr_offset, lr_offset_final, lr_offset_steps
         self._bands_t = torch.tensor(band_list, dtype=torch.float32, device=self.device)
@@ -116,6 +139,7 @@ class HashLoDMap(MapRepresentation):
         self.params.add("offset", torch.zeros(0, self.k, 3, **f32), lr_offset, "anchor")
         self.params.add("feature", torch.zeros(0, self.feature_dim, **f32), lr_feature, "anchor")
         self.params.add("scaling", torch.zeros(0, 6, **f32), lr_scaling, "anchor")
+        self.params.add("base_color", torch.zeros(0, self.k, 3, **f32), lr_base_color, "anchor")  # logits
         for part, lr in (("opacity", lr_mlp_opacity), ("covariance", lr_mlp_covariance), ("color", lr_mlp_color)):
             for name, p in getattr(self.decoder, part).named_parameters():
                 self.params.add(f"mlp_{part}.{name}", p, lr)
@@ -131,9 +155,14 @@ class HashLoDMap(MapRepresentation):
     # -- growth ------------------------------------------------------------------------------------
     def insert(self, keyframe: Keyframe) -> None:
         self.keyframes.register(keyframe)
-        points = keyframe_points(keyframe, self.render_width, self.pixel_subsample, self.seed)
+        points = keyframe_points(keyframe, self.render_width, self.pixel_subsample, self.seed, self.sky_distance,
+                                 self.fill_landmarks)
         if points is None:
             return
+        view = self._views.view(keyframe)
+        if self.coverage_alpha > 0 and self._renderer is not None and len(self.positions):
+            points = points.take(self._uncovered(view, points))
+        image = view.image.cpu().numpy()
         distance = np.linalg.norm(points.world - keyframe.pose[:3, 3], axis=1)
         for level, take in enumerate(level_of_points(distance, np.asarray(self.bands), self.band_slack)):
             eps = self.voxel_sizes[level]
@@ -141,20 +170,55 @@ class HashLoDMap(MapRepresentation):
             if not len(coords):
                 continue
             _, is_new = self._tables[level].insert(coords)
-            self._add_anchors((coords[is_new] + 0.5) * eps, level, keyframe.id)
+            new = np.flatnonzero(take)[is_new]
+            if len(new):
+                self._add_patch_anchors(points, new, (coords[is_new] + 0.5) * eps, level, keyframe, image)
 
-    def _add_anchors(self, centres: np.ndarray, level: int, keyframe_id: int) -> None:
+    def _uncovered(self, view: View, points: Points) -> np.ndarray:
+        """[N] bool: the map renders ``points``' pixels thinner than ``coverage_alpha``, or farther than
+        the point by more than ``COVERAGE_DEPTH`` (something new in front of it)."""
+        with torch.no_grad():
+            out = self._renderer.render(self._decode_view(view).gaussians, view.camera)
+        u, v = points.pixels[:, 0], points.pixels[:, 1]
+        alpha = out.alpha.cpu().numpy()[v, u]
+        seen = out.depth.cpu().numpy()[v, u] / np.maximum(alpha, 1e-6)
+        return (alpha < self.coverage_alpha) | (points.depth < (1.0 - COVERAGE_DEPTH) * seen)
+
+    def _add_patch_anchors(self, points: Points, new: np.ndarray, centres: np.ndarray, level: int,
+                           keyframe: Keyframe, image: np.ndarray) -> None:
+        """Anchors at ``centres`` [n, 3] of ``level`` made by ``points`` rows ``new`` [n], their
+        Gaussians on the pixel patches around those points."""
+        K, spacing = points.intrinsics, points.spacing[new]
+        footprint = points.depth[new] / (0.5 * (K.fx + K.fy))  # metres per pixel
+        # pixels between a patch's cells: patches twice the area a point is drawn for, so that the
+        # jitter of the stratified draw leaves no holes between them
+        gap = np.maximum(spacing / footprint * np.sqrt(2.0 / self.k), 1.0)
+        world, colors = pixel_patches(points.pixels[new], points.depth[new], points.depth_map, image, K,
+                                      keyframe.pose, self.k, gap)
+        offset_scale = np.maximum(spacing, self.voxel_sizes[level])
+        # decoded scale = exp(scaling[3:]) * sigmoid(~0): 0.6 of a gap, neighbours overlap a little
+        log_scale = np.log(np.stack([offset_scale, 1.2 * gap * footprint], axis=1)).repeat(3, axis=1)
+        offsets = (world - centres[:, None]) / offset_scale[:, None, None]
+        self._add_anchors(centres, level, keyframe.id, log_scale, offsets, colors)
+
+    def _add_anchors(self, centres: np.ndarray, level: int, keyframe_id: int, log_scale: np.ndarray | None = None,
+                     offsets: np.ndarray | None = None, colors: np.ndarray | None = None) -> None:
+        """Anchors at ``centres`` [n, 3] of ``level``: log scales [n, 6] (default: the voxel size),
+        offsets [n, k, 3] (default 0) and base colours [n, k, 3] in [0, 1] (default grey)."""
         n = len(centres)
-        if n == 0:
-            return
         f32 = dict(dtype=torch.float32, device=self.device)
+        if log_scale is None:
+            log_scale = np.full((n, 6), np.log(self.voxel_sizes[level]))
+        offsets = np.zeros((n, self.k, 3)) if offsets is None else offsets
+        colors = np.full((n, self.k, 3), 0.5) if colors is None else colors
         self.positions = torch.cat([self.positions, torch.as_tensor(centres, **f32)])
         self.levels = torch.cat([self.levels, torch.full((n,), level, dtype=torch.int64, device=self.device)])
         self.keyframe_ids = torch.cat([self.keyframe_ids,
                                        torch.full((n,), keyframe_id, dtype=torch.int64, device=self.device)])
-        self.params.append("offset", torch.zeros(n, self.k, 3, **f32))
+        self.params.append("offset", torch.as_tensor(offsets, **f32))
         self.params.append("feature", torch.zeros(n, self.feature_dim, **f32))
-        self.params.append("scaling", torch.full((n, 6), float(np.log(self.voxel_sizes[level])), **f32))
+        self.params.append("scaling", torch.as_tensor(log_scale, **f32))
+        self.params.append("base_color", torch.logit(torch.as_tensor(colors, **f32).clamp(0.01, 0.99)))
 
     # -- decoding ----------------------------------------------------------------------------------
     def _radius(self, idx: torch.Tensor) -> torch.Tensor:
@@ -172,7 +236,7 @@ class HashLoDMap(MapRepresentation):
         return idx[frustum_visible(self.positions[idx], self._radius(idx), camera)]
 
     def decode(self, idx: torch.Tensor, centre: torch.Tensor, appearance: torch.Tensor) -> Gaussians:
-        """The Gaussians (at most n k: opacity <= 0 is dropped) of anchors ``idx`` [n] seen from
+        """The Gaussians (at most n k: opacity < 1/255 is dropped) of anchors ``idx`` [n] seen from
         ``centre`` ([3] or [n, 3]) with ``appearance`` ([A] or [n, A])."""
         pos = self.positions[idx]  # [n, 3]
         delta = pos - centre
@@ -180,11 +244,11 @@ class HashLoDMap(MapRepresentation):
         level = self.levels[idx].float() / max(len(self.voxel_sizes) - 1, 1)
         appearance = appearance.expand(len(idx), -1)
         opacity, factor, quats, colors = self.decoder(self.params["feature"][idx], delta / distance[:, None],
-                                                      distance, level, appearance)
+                                                      distance, level, appearance, self.params["base_color"][idx])
         s = torch.exp(self.params["scaling"][idx])  # [n, 6]
         means = pos[:, None] + self.params["offset"][idx] * s[:, None, :3]  # [n, k, 3]
         scales = s[:, None, 3:] * factor  # [n, k, 3]
-        keep = opacity > 0  # [n, k]
+        keep = opacity >= ALPHA_MIN  # [n, k]: weaker ones draw nothing (rasterize_torch.alpha)
         return Gaussians(means[keep], quats[keep], scales[keep], opacity[keep], colors[keep])
 
     def _decode_view(self, view: View) -> Decoded:
@@ -222,11 +286,13 @@ class HashLoDMap(MapRepresentation):
         return refine_loss(out, view, exposure, decoded.gaussians.scales)
 
     def optimize(self, keyframes: Sequence[Keyframe], renderer: Renderer) -> dict[str, Any]:
+        self._renderer = renderer
         views = [self._views.view(self.keyframes.register(kf)) for kf in keyframes]
         if not len(self.positions) or not views:
             return {"iterations": 0, "rolled_back": 0}
-        return fit(lambda i: views, self._decode_view, self._loss, renderer, self.params, self.iterations,
-                   self._decay_offset_lr)
+        with torch_threads(self.threads):
+            return fit(lambda i: views, self._decode_view, self._loss, renderer, self.params, self.iterations,
+                       self._decay_offset_lr)
 
     def refine(self, keyframes: Sequence[Keyframe], renderer: Renderer, iterations: int) -> dict[str, Any]:
         """Final colour refinement (the reference's, after the sequence): one random keyframe of
@@ -235,8 +301,9 @@ class HashLoDMap(MapRepresentation):
         if not len(self.positions) or not views:
             return {"iterations": 0, "rolled_back": 0}
         rng = np.random.default_rng([self.seed, self.params.n_steps])
-        return fit(lambda i: [views[rng.integers(len(views))]], self._decode_view, self._refine_loss, renderer,
-                   self.params, iterations, self._decay_offset_lr)
+        with torch_threads(self.threads):
+            return fit(lambda i: [views[rng.integers(len(views))]], self._decode_view, self._refine_loss, renderer,
+                       self.params, iterations, self._decay_offset_lr)
 
     # -- loop closure ------------------------------------------------------------------------------
     def apply_pose_updates(self, updates: PoseUpdates) -> None:

@@ -44,7 +44,8 @@ def test_insert_initialises_from_depth_and_image():
     K = render_intrinsics(kf.frame.intrinsics, 60)
     depth = m._views.view(kf).depth
     n_valid = int((depth > 0).sum())
-    assert len(m) == int(np.ceil(n_valid / 26))
+    cells = int(np.ceil(K.width / 5) * np.ceil(K.height / 5))  # one draw per 5 x 5 cell (1/26 -> 1/25)
+    assert 0.85 * n_valid / 25 <= len(m) <= cells
     g = m.gaussians_for(m._views.view(kf).camera)
     assert len(g) == len(m) and m.stats()["n_gaussians_rendered"] == len(m)
     assert torch.allclose(g.opacities, torch.full_like(g.opacities, 0.5))
