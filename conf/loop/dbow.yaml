@@ -11,7 +11,10 @@ top_k: 4                  # best database entries kept per query (authors: top-4
 min_gap: 50               # a match is at least this many keyframes older than the query (authors: 50)
 min_score: 0.034          # absolute L1 score gate (authors' value, set for a ~1M-word vocabulary; inert for small ones)
 min_relative_score: 0.8   # score / score against the previous keyframe (DBoW2's normalised score; vocabulary-independent)
-consecutive_hits: 3       # a candidate must be found by this many consecutive queries (authors: 3)
+consecutive_hits: 1       # a candidate must be found by this many consecutive queries (authors: 3). 1: dfvo's
+                          # keyframes are 12-15 m apart on straights, so a short revisit (the default street's
+                          # 10 m) holds one keyframe and 3 hits can never happen; wrong places are rejected
+                          # by the geometric check (inliers, ratio), not by this gate
 consistency_radius: 3     # ... each within this many keyframes of the previous one's match
 nms_radius: 25            # no second loop within this many keyframes of an accepted one, at both ends (authors: 25)
 match_ratio: 0.8          # verification: Lowe ratio of the ORB matches

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 from loop_helpers import DriftingTracker, pose_error, true_revisits
+from omegaconf import OmegaConf
 
 from giga.backend.sim3 import Sim3Backend
 from giga.depth.ground_truth import GroundTruthDepth
@@ -16,10 +18,12 @@ from giga.loop.dbow import DBoWLoopDetector
 from giga.loop.features import OrbSettings, extract_orb
 from giga.loop.pictures import write_loop_pictures
 from giga.pipeline import Components, Pipeline
+from giga.testing.contracts import keyframes_from
 from giga.types import LoopCandidate
 
 # The lap is 47 keyframes at the gt tracker's 3 m spacing: the authors' 50-keyframe gap is longer than the lap.
 GAP = 30
+CONF = Path(__file__).resolve().parents[2] / "conf" / "loop"
 
 
 def detect(keyframes, **overrides) -> tuple[DBoWLoopDetector, list[LoopCandidate]]:
@@ -152,3 +156,19 @@ def test_a_loop_found_at_the_last_keyframe_reaches_the_backend_through_drain(voc
         components.close()
     assert [(c.query_id, c.match_id) for c in runs["background"].loops] == [(first.query_id, first.match_id)]
     assert not np.allclose(runs["background"].poses(), runs["none"].poses())  # the final optimisation ran
+
+
+def test_sparse_keyframes_find_the_short_revisit_with_the_configured_gates(vocab, street):
+    """dfvo keyframes on the street are 12-15 frames apart on straights (median-flow gate; its run on the default
+    sequence ends with keyframes at frames 126 and 137): the 10-frame revisit then holds one keyframe. The
+    configured gates must find the loop from that single keyframe, with the true pose, and no other."""
+    _, frames = street
+    keyframes = keyframes_from([frames[0]] + frames[7::13])  # frames 0, 7, 20, ..., 124, 137
+    conf = {k: v for k, v in OmegaConf.to_container(OmegaConf.load(CONF / "dbow.yaml")).items() if k != "_target_"}
+    gap = 8  # the authors' 50 keyframes exceed this 12-keyframe lap
+    assert true_revisits(keyframes, gap, radius_m=4.0) == {len(keyframes) - 1}  # only 137, 3 m before frame 0
+    detector, loops = detect(keyframes, **{**conf, "min_gap": gap, "asynchronous": False})
+    assert [(c.query_id, c.match_id) for c in loops] == [(len(keyframes) - 1, 0)], detector.rejected
+    q, m = keyframes[loops[0].query_id], keyframes[loops[0].match_id]
+    dt, dr = pose_error(loops[0].match_T_query, inverse(m.frame.gt_pose) @ q.frame.gt_pose)
+    assert dt < 0.3 and dr < 1.0, f"verified pose off by {dt:.3f} m, {dr:.2f} deg"
