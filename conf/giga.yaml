@@ -4,10 +4,10 @@ defaults:
   - data: synthetic
   - tracker: dfvo
   - depth: unidepth
-  - map: none
-  - renderer: none
-  - loop: none
-  - backend: none
+  - map: hash_lod_cpu    # the paper's map on a CPU budget; with a GPU: map=hash_lod (100 steps per keyframe)
+  - renderer: gsplat     # falls back to the native CPU rasteriser without CUDA
+  - loop: dbow
+  - backend: sim3
   - logger: none
   - _self_
 

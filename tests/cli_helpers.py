@@ -11,6 +11,7 @@ from pathlib import Path
 BIN = Path(sys.executable).parent
 SMALL = ["data.n_frames=30", "data.width=160", "data.height=48"]
 ORACLE = ["tracker=gt", "depth=gt"]  # for tests about the framework rather than the tracker
+NO_MAP = ["map=none", "renderer=none", "loop=none", "backend=none"]  # the same, without map and loop closure
 
 
 def run_cli(

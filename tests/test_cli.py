@@ -6,7 +6,7 @@ import time
 from pathlib import Path
 
 import pytest
-from cli_helpers import ORACLE, SMALL, read_metrics, run_cli
+from cli_helpers import NO_MAP, ORACLE, SMALL, read_metrics, run_cli
 
 REPO = Path(__file__).resolve().parents[1]
 EXPERIMENTS = sorted(p.stem for p in (REPO / "conf" / "experiment").glob("*.yaml"))
@@ -33,12 +33,18 @@ def test_no_argument_run_writes_every_output(tmp_path):
         assert key in metrics, f"metrics.json lacks {key}"
     assert metrics["status"] == "completed" and metrics["n_frames"] > 100
     assert set(metrics["components"]) == {"depth", "tracker", "map", "renderer", "loop", "backend"}
+    # the whole system: the map is fitted and saved, the lap's revisit is closed (measured: 23.9 dB, 1 loop)
+    assert all(metrics["components"][g] for g in ("tracker", "map", "renderer", "loop", "backend"))
+    assert metrics["psnr"] > 20 and (run_dir / "map.ply").is_file()
+    assert metrics["n_loops"] >= 1 and list((run_dir / "loops").glob("*.png"))
+    if "renderer" in metrics["fallbacks"]:  # no CUDA here: gsplat falls back to the CPU rasteriser, and says so
+        assert metrics["fallbacks"]["renderer"]["used"] == "cpu"
     assert "giga completed" in proc.stdout and str(run_dir.name) in proc.stdout
     assert elapsed < 300, f"giga with no arguments took {elapsed:.0f} s (budget 5 minutes)"
 
 
 def test_gt_tracker_on_synthetic_is_exact(tmp_path):
-    proc = run_cli("giga", *SMALL, *ORACLE, f"hydra.run.dir={tmp_path}/run", cwd=tmp_path)
+    proc = run_cli("giga", *SMALL, *ORACLE, *NO_MAP, f"hydra.run.dir={tmp_path}/run", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-3000:]
     metrics = read_metrics(tmp_path / "run")
     assert metrics["ate_rmse_m"] < 1e-6 and metrics["ate_alignment"] == "sim3"
@@ -89,7 +95,7 @@ def test_every_experiment_composes(tmp_path, name):
 @pytest.mark.slow
 @pytest.mark.parametrize("launcher", ["basic", "joblib"])
 def test_sweeps(tmp_path, launcher):
-    proc = run_cli("giga", "-m", *SMALL, *ORACLE, "tracker.min_translation_m=1.0,3.0", f"hydra/launcher={launcher}",
+    proc = run_cli("giga", "-m", *SMALL, *ORACLE, *NO_MAP, "tracker.min_translation_m=1.0,3.0", f"hydra/launcher={launcher}",
                    f"hydra.sweep.dir={tmp_path}/sweep", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-3000:]
     kfs = [read_metrics(tmp_path / "sweep" / str(i))["n_keyframes"] for i in range(2)]
@@ -110,7 +116,7 @@ def test_kitti_ground_truth_run_on_real_frames(tmp_path, kitti_root):
 @pytest.mark.slow
 def test_wandb_logger_is_offline_by_default(tmp_path):
     env = {"WANDB_MODE": None, "WANDB_API_KEY": None, "WANDB_SILENT": "true"}
-    proc = run_cli("giga", "logger=wandb", *SMALL, *ORACLE, f"hydra.run.dir={tmp_path}/run", cwd=tmp_path, env=env)
+    proc = run_cli("giga", "logger=wandb", *SMALL, *ORACLE, *NO_MAP, f"hydra.run.dir={tmp_path}/run", cwd=tmp_path, env=env)
     assert proc.returncode == 0, proc.stderr[-3000:]
     offline = list((tmp_path / "run" / "wandb").glob("offline-run-*"))
     assert len(offline) == 1, "wandb must write an offline run inside the run folder"

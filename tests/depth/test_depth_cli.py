@@ -6,7 +6,7 @@ import importlib.util
 import re
 
 import pytest
-from cli_helpers import read_metrics, run_cli
+from cli_helpers import NO_MAP, read_metrics, run_cli
 
 
 @pytest.mark.slow
@@ -15,7 +15,7 @@ def test_unidepth_falls_back_with_the_install_hint(tmp_path):
         pytest.skip("unidepth is installed here: the fallback path is not taken")
     env = {"HF_HUB_OFFLINE": "1", "HF_HOME": str(tmp_path / "hf"), "HF_HUB_CACHE": None}
     run_dir = tmp_path / "run"
-    proc = run_cli("giga", "depth=unidepth", "data.n_frames=20", "data.width=160", "data.height=48",
+    proc = run_cli("giga", "depth=unidepth", "data.n_frames=20", "data.width=160", "data.height=48", *NO_MAP,
                    f"hydra.run.dir={run_dir}", cwd=tmp_path, env=env)
     assert proc.returncode == 0, proc.stderr[-3000:]
     fallback = read_metrics(run_dir)["fallbacks"]["depth"]
