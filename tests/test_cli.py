@@ -95,7 +95,8 @@ def test_every_experiment_composes(tmp_path, name):
 @pytest.mark.slow
 @pytest.mark.parametrize("launcher", ["basic", "joblib"])
 def test_sweeps(tmp_path, launcher):
-    proc = run_cli("giga", "-m", *SMALL, *ORACLE, *NO_MAP, "tracker.min_translation_m=1.0,3.0", f"hydra/launcher={launcher}",
+    proc = run_cli("giga", "-m", *SMALL, *ORACLE, *NO_MAP, "tracker.min_translation_m=1.0,3.0",
+                   f"hydra/launcher={launcher}",
                    f"hydra.sweep.dir={tmp_path}/sweep", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-3000:]
     kfs = [read_metrics(tmp_path / "sweep" / str(i))["n_keyframes"] for i in range(2)]
@@ -116,7 +117,8 @@ def test_kitti_ground_truth_run_on_real_frames(tmp_path, kitti_root):
 @pytest.mark.slow
 def test_wandb_logger_is_offline_by_default(tmp_path):
     env = {"WANDB_MODE": None, "WANDB_API_KEY": None, "WANDB_SILENT": "true"}
-    proc = run_cli("giga", "logger=wandb", *SMALL, *ORACLE, *NO_MAP, f"hydra.run.dir={tmp_path}/run", cwd=tmp_path, env=env)
+    proc = run_cli("giga", "logger=wandb", *SMALL, *ORACLE, *NO_MAP, f"hydra.run.dir={tmp_path}/run", cwd=tmp_path,
+                   env=env)
     assert proc.returncode == 0, proc.stderr[-3000:]
     offline = list((tmp_path / "run" / "wandb").glob("offline-run-*"))
     assert len(offline) == 1, "wandb must write an offline run inside the run folder"

@@ -45,8 +45,8 @@ def test_installed_wheel_runs_from_another_directory(wheel, tmp_path):
     where = subprocess.run([sys.executable, "-c", "import giga; print(giga.__file__)"], cwd=elsewhere, env=env,
                            capture_output=True, text=True, check=True).stdout
     assert where.startswith(str(site)), f"giga imported from {where}, not from the wheel"
-    proc = subprocess.run([str(site / "bin" / "giga"), *SMALL, *ORACLE, *NO_MAP, "hydra.run.dir=run"], cwd=elsewhere, env=env,
-                          capture_output=True, text=True, timeout=600)
+    proc = subprocess.run([str(site / "bin" / "giga"), *SMALL, *ORACLE, *NO_MAP, "hydra.run.dir=run"], cwd=elsewhere,
+                          env=env, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert read_metrics(elsewhere / "run")["status"] == "completed"
 

@@ -44,8 +44,8 @@ def test_broken_plugin_warns_and_the_cli_still_works(tmp_path, plugin_env):
 
 
 def test_plugin_component_runs_and_unknown_options_list_it(tmp_path, plugin_env):
-    proc = run_cli("giga", "tracker=noisy_gt", "depth=gt", *SMALL, *NO_MAP, f"hydra.run.dir={tmp_path}/run", cwd=tmp_path,
-                   env=plugin_env)
+    proc = run_cli("giga", "tracker=noisy_gt", "depth=gt", *SMALL, *NO_MAP, f"hydra.run.dir={tmp_path}/run",
+                   cwd=tmp_path, env=plugin_env)
     assert proc.returncode == 0, proc.stderr[-3000:]
     metrics = read_metrics(tmp_path / "run")
     assert metrics["components"]["tracker"] == "giga_dummy_plugin.components.NoisyGroundTruthTracker"
@@ -61,8 +61,8 @@ def test_plugin_experiment_selects_the_plugin_option(tmp_path, plugin_env):
 
 
 def test_unavailable_component_falls_back_and_says_so(tmp_path, plugin_env):
-    proc = run_cli("giga", "depth=needs_cuda", "tracker=gt", *SMALL, *NO_MAP, f"hydra.run.dir={tmp_path}/run", cwd=tmp_path,
-                   env=plugin_env)
+    proc = run_cli("giga", "depth=needs_cuda", "tracker=gt", *SMALL, *NO_MAP, f"hydra.run.dir={tmp_path}/run",
+                   cwd=tmp_path, env=plugin_env)
     assert proc.returncode == 0, proc.stderr[-3000:]
     fallback = read_metrics(tmp_path / "run")["fallbacks"]["depth"]
     assert fallback["requested"] == "needs_cuda" and fallback["used"] == "gt" and "CUDA" in fallback["reason"]
@@ -80,7 +80,8 @@ def test_autoload_can_be_disabled(tmp_path, plugin_env):
 
 def test_fallback_chain_skips_options_the_dataset_cannot_serve(tmp_path, plugin_env, kitti_root):
     proc = run_cli("giga", "depth=needs_cuda", "tracker=gt", "data=kitti", f"data.root={kitti_root}",
-                   "data.sequence=06", "data.end=5", *NO_MAP, f"hydra.run.dir={tmp_path}/run", cwd=tmp_path, env=plugin_env)
+                   "data.sequence=06", "data.end=5", *NO_MAP, f"hydra.run.dir={tmp_path}/run", cwd=tmp_path,
+                   env=plugin_env)
     assert proc.returncode == 0, proc.stderr[-3000:]
     fallback = read_metrics(tmp_path / "run")["fallbacks"]["depth"]
     assert fallback["used"] == "none" and "depth=gt skipped" in fallback["reason"]

@@ -28,17 +28,10 @@ from giga.mapping.losses import LossWeights, mapping_loss
 from giga.mapping.params import ParamSet
 from giga.mapping.ply import load_ply, save_ply
 from giga.mapping.views import View, ViewCache
+from giga.render.quaternions import quat_multiply
 from giga.types import Camera, Gaussians, Keyframe, PoseUpdates
 
 __all__ = ["GaussianMap", "load_ply"]
-
-
-def _quat_multiply(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    """Hamilton product of quaternions [N, 4] (w, x, y, z): the rotation b, then a."""
-    aw, ax, ay, az = a.unbind(-1)
-    bw, bx, by, bz = b.unbind(-1)
-    return torch.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-                        aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], -1)
 
 
 class GaussianMap(MapRepresentation):
@@ -152,7 +145,7 @@ class GaussianMap(MapRepresentation):
             q = rotation_matrix_to_quaternion((A / scale[:, None, None]).float())  # [b, 4] wxyz
             p = self.params
             p.set_rows("means", idx, torch.einsum("bij,bj->bi", A, p["means"][idx].detach().double()) + t)
-            p.set_rows("quats", idx, _quat_multiply(q, p["quats"][idx].detach()))
+            p.set_rows("quats", idx, quat_multiply(q, p["quats"][idx].detach()))
             p.set_rows("log_scales", idx, p["log_scales"][idx].detach() + torch.log(scale).float()[:, None])
 
     # -- figures and export ------------------------------------------------------------------------

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import torch
 
 from giga.render.inputs import EPS2D, NEAR_PLANE, View, check_inputs
+from giga.render.quaternions import quat_to_rotmat
 
 ALPHA_MIN = 1.0 / 255.0  # these three must match giga/render/csrc/rasterize.h
 ALPHA_MAX = 0.99
@@ -61,16 +62,6 @@ def rasterize_torch(
     view, bg = check_inputs(means, quats, scales, opacities, colors, world_T_cam, K, width, height, background)
     proj = project(means, quats, scales, opacities, view)
     return composite(proj, opacities[proj.index], colors[proj.index], bg, view)
-
-
-def quat_to_rotmat(q: torch.Tensor) -> torch.Tensor:
-    """[N, 3, 3] rotations of unit quaternions [N, 4] (w, x, y, z)."""
-    w, x, y, z = q.unbind(-1)
-    return torch.stack([
-        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
-    ], dim=-1).reshape(*q.shape[:-1], 3, 3)
 
 
 def _geometry(means, quats, scales, view: View):

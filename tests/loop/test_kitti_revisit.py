@@ -106,4 +106,5 @@ def test_the_detected_loops_correct_a_drifting_trajectory(vocab, there_and_back)
         return float(np.sqrt(np.mean(np.sum((aligned[:, :3, 3] - gt[:, :3, 3]) ** 2, axis=1))))
 
     before, after = ate([kf.pose for kf in drifted]), ate(list(updates.new_poses))
-    assert after < 0.3 * before, f"ATE {before:.3f} m -> {after:.3f} m with {len(loops)} loops"  # measured 3.02 -> 0.074
+    # measured: 3.02 m -> 0.074 m
+    assert after < 0.3 * before, f"ATE {before:.3f} m -> {after:.3f} m with {len(loops)} loops"

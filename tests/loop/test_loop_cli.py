@@ -36,7 +36,8 @@ def test_giga_vocab_errors_name_the_folder(tmp_path, args, message):
 def test_a_bad_vocabulary_file_stops_the_run_before_frame_0(tmp_path):
     (tmp_path / "bad.npz").write_text("hello")
     done = run_cli("giga", "tracker=gt", "depth=gt", "loop=dbow", f"loop.vocabulary={tmp_path / 'bad.npz'}",
-                   "data.n_frames=5", "map=none", "renderer=none", "data.width=160", "data.height=48", f"hydra.run.dir={tmp_path / 'run'}",
+                   "data.n_frames=5", "map=none", "renderer=none", "data.width=160", "data.height=48",
+                   f"hydra.run.dir={tmp_path / 'run'}",
                    cwd=tmp_path)
     assert done.returncode != 0 and "bad.npz is not a giga vocabulary" in done.stderr + done.stdout
 
@@ -44,7 +45,8 @@ def test_a_bad_vocabulary_file_stops_the_run_before_frame_0(tmp_path):
 @pytest.mark.slow
 def test_run_with_oracle_loops_writes_loop_pictures(tmp_path):
     run = tmp_path / "run"
-    done = run_cli("giga", "tracker=gt", "depth=gt", "loop=gt_proximity", "loop.min_gap=30", "backend=sim3", "map=none", "renderer=none",
+    done = run_cli("giga", "tracker=gt", "depth=gt", "loop=gt_proximity", "loop.min_gap=30", "backend=sim3",
+                   "map=none", "renderer=none",
                    "data.width=160", "data.height=48", f"hydra.run.dir={run}", cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
     metrics = read_metrics(run)

@@ -37,7 +37,8 @@ class XFeatLighterGlue(LightGlueBackend):
 
     def __init__(self, max_keypoints: int = 1536, device: str = "auto", weights: str | None = None,
                  lighterglue_weights: str | None = None, resize_max: int | None = None,
-                 detection_threshold: float = 0.05, match_threshold: float = 0.1, width_confidence: float | str = "auto",
+                 detection_threshold: float = 0.05, match_threshold: float = 0.1,
+                 width_confidence: float | str = "auto",
                  mixed_precision: bool | str = "auto"):
         from kornia.feature import XFeat
 

@@ -13,6 +13,7 @@ import torch
 from scipy.spatial.transform import Rotation
 
 from giga.geometry import make_pose
+from giga.render.quaternions import quat_multiply, quat_to_rotmat
 from giga.types import Gaussians
 
 _EPS2 = 1e-12  # keeps the rotation angle's derivative finite at phi = 0
@@ -24,28 +25,13 @@ def quaternion_of(phi: torch.Tensor) -> torch.Tensor:
     return torch.cat([torch.cos(half)[None], torch.sin(half) / (2.0 * half) * phi])
 
 
-def rotation_of(q: torch.Tensor) -> torch.Tensor:
-    """[3, 3] rotation matrix of the unit quaternion ``q`` [4] (w, x, y, z)."""
-    w, v = q[0], q[1:]
-    cross = torch.stack([torch.stack([0 * w, -v[2], v[1]]), torch.stack([v[2], 0 * w, -v[0]]),
-                         torch.stack([-v[1], v[0], 0 * w])])
-    return (w * w - v @ v) * torch.eye(3, dtype=q.dtype) + 2.0 * torch.outer(v, v) + 2.0 * w * cross
-
-
-def left_product(q: torch.Tensor) -> torch.Tensor:
-    """[4, 4] matrix L with L @ b = q * b (Hamilton product), to rotate many quaternions at once."""
-    w, x, y, z = q
-    return torch.stack([torch.stack([w, -x, -y, -z]), torch.stack([x, w, -z, y]),
-                        torch.stack([y, z, w, -x]), torch.stack([z, -y, x, w])])
-
-
 def in_camera_frame(g: Gaussians, world_T_cam: np.ndarray) -> Gaussians:
     """``g`` expressed in the frame of the camera at ``world_T_cam`` (detached, float32)."""
     f64 = dict(dtype=torch.float64, device=g.means.device)
     R, t = torch.as_tensor(world_T_cam[:3, :3], **f64), torch.as_tensor(world_T_cam[:3, 3], **f64)
     means = (g.means.detach().double() - t) @ R  # R^T (m - t), in float64: world coordinates can be large
     x, y, z, w = Rotation.from_matrix(world_T_cam[:3, :3].T).as_quat()
-    quats = g.quats.detach().double() @ left_product(torch.tensor([w, x, y, z], **f64)).T
+    quats = quat_multiply(torch.tensor([w, x, y, z], **f64), g.quats.detach().double())
     dtype = g.means.dtype
     return Gaussians(means.to(dtype), quats.to(dtype), g.scales.detach(), g.opacities.detach(), g.colors.detach())
 
@@ -54,14 +40,14 @@ def moved(g: Gaussians, phi: torch.Tensor, t: torch.Tensor) -> Gaussians:
     """``g`` under ``D = (R(phi), t)``; gradients flow to ``phi`` and ``t`` (float64 [3] each)."""
     like = dict(dtype=g.means.dtype, device=g.means.device)
     q = quaternion_of(phi)
-    means = g.means @ rotation_of(q).T.to(**like) + t.to(**like)
-    quats = g.quats @ left_product(q).T.to(**like)
+    means = g.means @ quat_to_rotmat(q).T.to(**like) + t.to(**like)
+    quats = quat_multiply(q.to(**like), g.quats)
     return Gaussians(means, quats, g.scales, g.opacities, g.colors)
 
 
 def updated_pose(world_T_pred: np.ndarray, phi: torch.Tensor, t: torch.Tensor) -> np.ndarray:
     """The camera pose that sees the moved Gaussians as the predicted camera sees them: pred @ inv(D)."""
     with torch.no_grad():
-        R = rotation_of(quaternion_of(phi.detach().double())).numpy()
+        R = quat_to_rotmat(quaternion_of(phi.detach().double())).numpy()
         d = t.detach().double().numpy()
     return world_T_pred @ make_pose(R.T, -R.T @ d)
