@@ -15,9 +15,13 @@ _EPS = 1e-10
 
 
 def hat(v: np.ndarray) -> np.ndarray:
-    """Skew-symmetric matrix of a 3-vector: ``hat(a) @ b == cross(a, b)``."""
-    x, y, z = v
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    """Skew-symmetric matrices of 3-vectors, [..., 3] -> [..., 3, 3]: ``hat(a) @ b == cross(a, b)``."""
+    v = np.asarray(v, dtype=np.float64)
+    out = np.zeros(v.shape[:-1] + (3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
 
 
 def make_pose(rotation: np.ndarray, translation: np.ndarray, scale: float = 1.0) -> np.ndarray:

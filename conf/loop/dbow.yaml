@@ -7,6 +7,8 @@ vocabulary_depth: 4       # built-in vocabulary: levels (10^4 words at most; tra
 n_features: 500           # ORB features per keyframe (authors: 500)
 image_scale: 0.5          # ORB on half-size images (authors) ...
 min_width: 480            # ... but not below this width: small images keep enough features
+n_levels: 3               # ORB pyramid levels (OpenCV's default 8: fewer pairs verify and the worst accepted
+                          # pose is twice as far off, docs/benchmarks.md "Loop verification")
 top_k: 4                  # best database entries kept per query (authors: top-4)
 min_gap: 50               # a match is at least this many keyframes older than the query (authors: 50)
 min_score: 0.034          # absolute L1 score gate (authors' value, set for a ~1M-word vocabulary; inert for small ones)
@@ -22,4 +24,5 @@ min_inliers: 30           # verification: fewer PnP / essential-matrix inliers r
 min_inlier_ratio: 0.3     # verification: and so does an inlier fraction below this
 ransac_threshold_px: 2.0  # verification: RANSAC reprojection threshold, full-resolution pixels
 max_depth_m: 50.0         # verification: depth beyond this is not used for PnP (far depth is noisy)
+max_rotation_std_deg: 0.15 # verification: reject a PnP pose whose 1-sigma rotation exceeds this (ill-determined)
 asynchronous: true        # detect on a background thread; false: in the caller (deterministic, for tests)

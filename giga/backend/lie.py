@@ -9,14 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def hat(v: np.ndarray) -> np.ndarray:
-    """[B, 3] -> [B, 3, 3] skew matrices."""
-    out = np.zeros(v.shape[:-1] + (3, 3))
-    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
-    return out
+from giga.geometry import hat
 
 
 def det3(M: np.ndarray) -> np.ndarray:

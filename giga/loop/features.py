@@ -20,11 +20,12 @@ class OrbSettings:
     scale: float = 0.5  # images are resized by this factor ...
     min_width: int = 480  # ... but never below this width (nor enlarged)
     fast_threshold: int = 20
-    n_levels: int = 8
+    n_levels: int = 3  # pyramid levels (OpenCV: 8, which verified fewer and worse loop poses)
 
     def __post_init__(self) -> None:
-        if self.n_features < 10 or not 0 < self.scale <= 1 or self.min_width < 32:
-            raise ValueError(f"loop ORB settings need n_features >= 10, 0 < scale <= 1 and min_width >= 32, got {self}")
+        if self.n_features < 10 or not 0 < self.scale <= 1 or self.min_width < 32 or self.n_levels < 1:
+            raise ValueError(f"loop ORB settings need n_features >= 10, 0 < scale <= 1, min_width >= 32 and "
+                             f"n_levels >= 1, got {self}")
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """Keypoints of a keyframe whose 3D point is known: from its depth map, else from the tracker's landmarks.
 
-With a depth map, the keyframe's own ORB keypoints get the depth under them. With ``depth=none``
+With a depth map, the keyframe's own ORB keypoints get the depth under them, except those on a
+depth edge (a corner's pixel often holds the wall behind the corner). With ``depth=none``
 the tracker's triangulated landmarks (camera frame, tracker units) are projected into the image
 and described with ORB there, so they can be matched like any keypoint.
 """
@@ -14,6 +15,8 @@ import numpy as np
 from giga.loop.features import KeyframeFeatures, OrbSettings, describe_orb
 from giga.types import Keyframe
 
+EDGE_DEPTH_RATIO = 0.05  # a keypoint whose 3x3 depth neighbourhood spans more than this (relative) is on an edge
+
 
 @dataclass(frozen=True)
 class Structure:
@@ -23,9 +26,9 @@ class Structure:
     source: str  # "depth" | "landmarks"
 
 
-def keyframe_structure(kf: Keyframe, features: KeyframeFeatures, orb: OrbSettings,
-                       max_depth: float) -> Structure | None:
-    """The 3D points ``kf`` offers (depth-map values up to ``max_depth``), or None when it has none."""
+def keyframe_structure(kf: Keyframe, features: KeyframeFeatures, orb: OrbSettings, max_depth: float,
+                       edge_ratio: float = EDGE_DEPTH_RATIO) -> Structure | None:
+    """The 3D points ``kf`` offers (depth-map values up to ``max_depth``, off depth edges), or None."""
     K = kf.frame.intrinsics
     if kf.depth is not None:
         depth = kf.depth.depth
@@ -34,7 +37,8 @@ def keyframe_structure(kf: Keyframe, features: KeyframeFeatures, orb: OrbSetting
         u = np.clip(np.round((xy[:, 0] + 0.5) * sx - 0.5).astype(int), 0, depth.shape[1] - 1)
         v = np.clip(np.round((xy[:, 1] + 0.5) * sy - 0.5).astype(int), 0, depth.shape[0] - 1)
         z = depth[v, u].astype(np.float64)
-        keep = np.flatnonzero(np.isfinite(z) & (z > 0) & (z <= max_depth))
+        # corners often sit on depth edges, where the pixel's depth may be the wall behind the corner
+        keep = np.flatnonzero(np.isfinite(z) & (z > 0) & (z <= max_depth) & ~on_depth_edge(depth, u, v, edge_ratio))
         z, xy = z[keep], xy[keep].astype(np.float64)
         points = np.stack([(xy[:, 0] - K.cx) / K.fx * z, (xy[:, 1] - K.cy) / K.fy * z, z], 1)
         subset = KeyframeFeatures(features.keypoints[keep], features.descriptors[keep])
@@ -48,3 +52,15 @@ def keyframe_structure(kf: Keyframe, features: KeyframeFeatures, orb: OrbSetting
     inside = (uv[:, 0] >= 0) & (uv[:, 0] <= K.width - 1) & (uv[:, 1] >= 0) & (uv[:, 1] <= K.height - 1)
     described, kept = describe_orb(kf.frame.image, uv[inside], orb)
     return Structure(described, lm[inside][kept], False, "landmarks")
+
+
+def on_depth_edge(depth: np.ndarray, u: np.ndarray, v: np.ndarray, ratio: float = EDGE_DEPTH_RATIO) -> np.ndarray:
+    """[N] bool: the 3x3 depth neighbourhood of pixel (u, v) spans more than ``ratio`` (or holds no depth)."""
+    d = np.where(np.isfinite(depth) & (depth > 0), depth, 0.0).astype(np.float64)
+    h, w = d.shape
+    near, far = np.full(len(u), np.inf), np.zeros(len(u))
+    for dv in (-1, 0, 1):
+        for du in (-1, 0, 1):
+            z = d[np.clip(v + dv, 0, h - 1), np.clip(u + du, 0, w - 1)]
+            near, far = np.minimum(near, z), np.maximum(far, z)
+    return ~(far <= near * (1 + ratio))

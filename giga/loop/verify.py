@@ -14,7 +14,13 @@ tracker landmarks described with ORB), then:
   (RANSAC, cheirality inliers) gives the rotation and the translation direction; its length is the
   caller's ``baseline`` guess (the local keyframe spacing), scale 1. That edge is weaker.
 
-A candidate is rejected below ``min_inliers`` inliers or an inlier ratio below ``min_inlier_ratio``.
+A candidate is rejected below ``min_inliers`` inliers or an inlier ratio below ``min_inlier_ratio``,
+and a PnP pose also when it is not determined by its inliers: when the 1-sigma rotation of the
+pose (``sigma^2 (J^T J)^-1`` of the reprojection residuals, along its worst direction) exceeds
+``max_rotation_std_deg``. Seen from a few metres away, the matches of a revisit often all lie on
+facades at one distance, where a rotation trades for a sideways shift: on the synthetic street
+such poses passed the inlier gates 0.5-10 m off; with the gate (and 3 ORB levels, keypoints on
+depth edges dropped) the accepted ones stay within 0.22 m.
 """
 
 from __future__ import annotations
@@ -24,9 +30,9 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from giga.geometry import inverse, make_pose
+from giga.geometry import hat, inverse, make_pose
 from giga.loop.features import KeyframeFeatures, OrbSettings
-from giga.loop.structure import Structure, keyframe_structure
+from giga.loop.structure import EDGE_DEPTH_RATIO, Structure, keyframe_structure
 from giga.tracking.features.opencv import hamming, ratio_mutual_matches
 from giga.types import Keyframe
 
@@ -41,13 +47,17 @@ class VerifySettings:
     ransac_threshold_px: float = 2.0  # full-resolution pixels
     ransac_iterations: int = 1000
     max_depth_m: float = 50.0  # depth-map points farther than this are not used (noisy)
+    max_rotation_std_deg: float = 0.15  # the PnP pose's 1-sigma rotation (its worst direction) must be below this
+    edge_depth_ratio: float = EDGE_DEPTH_RATIO  # keypoints whose 3x3 depth spans more than this are not used
     orb: OrbSettings = OrbSettings()  # how landmarks are described
 
     def __post_init__(self) -> None:
-        if self.min_inliers < 6 or not 0 <= self.min_inlier_ratio <= 1 or self.ransac_threshold_px <= 0:
-            raise ValueError(f"loop verification needs min_inliers >= 6, 0 <= min_inlier_ratio <= 1 and a positive "
-                             f"threshold, got min_inliers={self.min_inliers}, min_inlier_ratio="
-                             f"{self.min_inlier_ratio}, ransac_threshold_px={self.ransac_threshold_px}")
+        if (self.min_inliers < 6 or not 0 <= self.min_inlier_ratio <= 1 or self.ransac_threshold_px <= 0
+                or not self.max_rotation_std_deg > 0):
+            raise ValueError(f"loop verification needs min_inliers >= 6, 0 <= min_inlier_ratio <= 1 and positive "
+                             f"thresholds, got min_inliers={self.min_inliers}, min_inlier_ratio="
+                             f"{self.min_inlier_ratio}, ransac_threshold_px={self.ransac_threshold_px}, "
+                             f"max_rotation_std_deg={self.max_rotation_std_deg}")
 
 
 def _no_pixels() -> tuple[np.ndarray, np.ndarray]:
@@ -62,6 +72,8 @@ class Verification:
     inliers: int = 0
     matches: int = 0
     pixels: tuple[np.ndarray, np.ndarray] = field(default_factory=_no_pixels)  # inliers: query, match [n, 2]
+    position_std_m: float = float("nan")  # 1-sigma of the query camera's position in the match keyframe (PnP)
+    rotation_std_deg: float = float("nan")
 
 
 def _match(a: KeyframeFeatures, b: KeyframeFeatures, ratio: float) -> np.ndarray:
@@ -81,7 +93,7 @@ def verify(q_kf: Keyframe, q: KeyframeFeatures, m_kf: Keyframe, m: KeyframeFeatu
            settings: VerifySettings = VerifySettings(), baseline: float = 1.0) -> Verification:
     """Check that ``q_kf`` sees the place of ``m_kf``; on success give ``match_T_query``."""
     s = settings
-    m_struct = keyframe_structure(m_kf, m, s.orb, s.max_depth_m)
+    m_struct = keyframe_structure(m_kf, m, s.orb, s.max_depth_m, s.edge_depth_ratio)
     if m_struct is None:
         return _essential(q_kf, q, m_kf, m, s, baseline)
     pairs = _match(q, m_struct.features, s.match_ratio)
@@ -103,10 +115,42 @@ def verify(q_kf: Keyframe, q: KeyframeFeatures, m_kf: Keyframe, m: KeyframeFeatu
     rejected = _gate(len(inl), len(pairs), s)  # again under the refined pose: the count reported and drawn
     if rejected is not None:
         return rejected
+    pos_std, rot_std = pose_uncertainty(query_T_match, obj[inl], img[inl], K)
+    if rot_std > s.max_rotation_std_deg:  # e.g. every inlier on one far facade: rotation trades for translation
+        return Verification(False, f"pose not determined: rotation 1-sigma {rot_std:.2f} deg > "
+                            f"{s.max_rotation_std_deg} ({len(inl)} inliers)", inliers=len(inl), matches=len(pairs),
+                            position_std_m=pos_std, rotation_std_deg=rot_std)
     match_T_query = inverse(query_T_match)
     match_T_query[:3, :3] *= _relative_scale(q_kf, q, m_struct, query_T_match, s)
     pixels = (q.keypoints[pairs[inl, 0]], m_struct.features.keypoints[pairs[inl, 1]])
-    return Verification(True, f"pnp ({m_struct.source})", match_T_query, len(inl), len(pairs), pixels)
+    return Verification(True, f"pnp ({m_struct.source})", match_T_query, len(inl), len(pairs), pixels,
+                        pos_std, rot_std)
+
+
+def pose_uncertainty(query_T_match: np.ndarray, obj: np.ndarray, img: np.ndarray, K: np.ndarray,
+                     min_sigma_px: float = 0.5) -> tuple[float, float]:
+    """1-sigma (position m, rotation deg) of a PnP pose along its worst direction: sigma^2 (J^T J)^-1.
+
+    sigma is the inliers' reprojection RMS (at least ``min_sigma_px``). The position is the query camera's
+    centre in the match frame, whose first-order change under a left perturbation (w, v) is -R^T v.
+    """
+    cam = obj @ query_T_match[:3, :3].T + query_T_match[:3, 3]
+    x, y, z = cam.T
+    fx, fy = K[0, 0], K[1, 1]
+    d_proj = np.zeros((len(cam), 2, 3))
+    d_proj[:, 0, 0], d_proj[:, 0, 2] = fx / z, -fx * x / z**2
+    d_proj[:, 1, 1], d_proj[:, 1, 2] = fy / z, -fy * y / z**2
+    d_cam = np.concatenate([-hat(cam), np.broadcast_to(np.eye(3), (len(cam), 3, 3))], axis=2)
+    J = (d_proj @ d_cam).reshape(-1, 6)
+    residual = _reprojection_error(query_T_match, obj, img, K)
+    dof = max(2 * len(cam) - 6, 1)
+    sigma2 = max(float(np.sum(residual**2)) / dof, min_sigma_px**2)
+    try:
+        cov = sigma2 * np.linalg.inv(J.T @ J)
+    except np.linalg.LinAlgError:
+        return float("inf"), float("inf")
+    rot, pos = np.linalg.eigvalsh(cov[:3, :3])[-1], np.linalg.eigvalsh(cov[3:, 3:])[-1]
+    return float(np.sqrt(max(pos, 0.0))), float(np.degrees(np.sqrt(max(rot, 0.0))))
 
 
 def _reprojection_error(query_T_match: np.ndarray, obj: np.ndarray, img: np.ndarray, K: np.ndarray) -> np.ndarray:
@@ -120,7 +164,7 @@ def _reprojection_error(query_T_match: np.ndarray, obj: np.ndarray, img: np.ndar
 def _relative_scale(q_kf: Keyframe, q: KeyframeFeatures, m_struct: Structure, query_T_match: np.ndarray,
                     s: VerifySettings) -> float:
     """Sim(3) scale of match_T_query: 1 between metric keyframes, else median(predicted / own) query depth."""
-    q_struct = keyframe_structure(q_kf, q, s.orb, s.max_depth_m)
+    q_struct = keyframe_structure(q_kf, q, s.orb, s.max_depth_m, s.edge_depth_ratio)
     if q_struct is None or (q_struct.is_metric and m_struct.is_metric):
         return 1.0
     pairs = _match(q_struct.features, m_struct.features, s.match_ratio)  # 3D-3D correspondences

@@ -17,6 +17,7 @@ from giga.geometry import inverse
 from giga.loop.dbow import DBoWLoopDetector
 from giga.loop.features import OrbSettings, extract_orb
 from giga.loop.pictures import write_loop_pictures
+from giga.loop.structure import on_depth_edge
 from giga.pipeline import Components, Pipeline
 from giga.testing.contracts import keyframes_from
 from giga.types import LoopCandidate
@@ -51,11 +52,11 @@ def test_revisit_found_with_a_metric_pose_and_no_false_loop(vocab, street_keyfra
 
 
 def test_consecutive_hits_gate_needs_that_many_revisiting_keyframes(vocab, street_keyframes):
-    truth = true_revisits(street_keyframes, GAP)
     _, loops = detect(street_keyframes, consecutive_hits=len(street_keyframes))  # more hits than keyframes
     assert loops == []
     _, single = detect(street_keyframes, consecutive_hits=1)
-    assert single and all(loop.query_id in truth for loop in single)
+    near = true_revisits(street_keyframes, GAP, radius_m=6.0)  # one hit accepts the first verified view, 5 m out
+    assert single and all(loop.query_id in near for loop in single)
     _, triple = detect(street_keyframes)
     assert min(c.query_id for c in single) < min(c.query_id for c in triple)  # hits delay acceptance
 
@@ -110,12 +111,15 @@ def test_loop_closure_lowers_the_ate_of_a_drifting_run(vocab, street, tmp_path):
 
 def test_without_depth_landmarks_give_a_sim3_scale(vocab, street_keyframes):
     """depth=none: the keyframes' own landmarks (tracker units) give PnP and the scale between their units."""
-    match, query = street_keyframes[2], street_keyframes[3]
+    match, query = street_keyframes[0], street_keyframes[47]  # the revisit: frame 141 sees frame 0 from 0.4 m
 
     def with_landmarks(kf, units):  # the 3D points of the keyframe's corners, as a tracker would triangulate them
         xy = extract_orb(kf.frame.image, OrbSettings(n_features=1000)).keypoints
-        z = kf.frame.gt_depth[np.round(xy[:, 1]).astype(int), np.round(xy[:, 0]).astype(int)].astype(np.float64)
-        xy, z = xy[z > 0], z[z > 0]
+        u, v = np.round(xy[:, 0]).astype(int), np.round(xy[:, 1]).astype(int)
+        z = kf.frame.gt_depth[v, u].astype(np.float64)
+        # a corner on a depth edge would be triangulated where it is, not at the depth of the wall behind it
+        keep = (z > 0) & ~on_depth_edge(kf.frame.gt_depth, u, v)
+        xy, z = xy[keep], z[keep]
         K = kf.frame.intrinsics
         points = np.stack([(xy[:, 0] - K.cx) / K.fx * z, (xy[:, 1] - K.cy) / K.fy * z, z], 1) * units
         return replace(kf, depth=None, track=replace(kf.track, landmarks=points))
@@ -172,3 +176,20 @@ def test_sparse_keyframes_find_the_short_revisit_with_the_configured_gates(vocab
     q, m = keyframes[loops[0].query_id], keyframes[loops[0].match_id]
     dt, dr = pose_error(loops[0].match_T_query, inverse(m.frame.gt_pose) @ q.frame.gt_pose)
     assert dt < 0.3 and dr < 1.0, f"verified pose off by {dt:.3f} m, {dr:.2f} deg"
+
+
+def test_every_accepted_pose_near_the_revisit_is_accurate(vocab, street_keyframes):
+    """Views of the start from up to ~20 m away, every (query, match) pair: on these repeated facades the
+    inlier gates alone accepted poses 0.5-10 m off; the pose-uncertainty gate must leave only good ones."""
+    detector = DBoWLoopDetector(asynchronous=False)
+    accepted, rejected_as_undetermined = [], 0
+    for qi in range(40, len(street_keyframes)):
+        for mi in range(0, 8):
+            q, m = street_keyframes[qi], street_keyframes[mi]
+            result = detector.verify_pair(q, m)
+            rejected_as_undetermined += result.reason.startswith("pose not determined")
+            if result.accepted:
+                accepted.append(pose_error(result.match_T_query, inverse(m.frame.gt_pose) @ q.frame.gt_pose))
+    assert len(accepted) >= 5 and rejected_as_undetermined >= 10  # the gate is exercised both ways
+    worst_m, worst_deg = np.max(accepted, axis=0)
+    assert worst_m < 0.3 and worst_deg < 1.0, f"worst accepted pose {worst_m:.2f} m, {worst_deg:.2f} deg"
