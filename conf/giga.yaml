@@ -4,7 +4,7 @@ defaults:
   - data: synthetic
   - tracker: dfvo
   - depth: unidepth
-  - map: hash_lod_cpu    # the paper's map on a CPU budget; with a GPU: map=hash_lod (100 steps per keyframe)
+  - map: hash_lod        # the paper's map (100 steps per keyframe); without CUDA it falls back to hash_lod_cpu
   - renderer: gsplat     # falls back to the native CPU rasteriser without CUDA
   - loop: dbow
   - backend: sim3

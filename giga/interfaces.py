@@ -101,6 +101,11 @@ class MapRepresentation(Component, ABC):
     def gaussians_for(self, camera: Camera) -> Gaussians:
         """The decoded Gaussians seen from ``camera`` (level-of-detail selection happens here)."""
 
+    def refine(self, keyframes: Sequence[Keyframe], renderer: Renderer) -> dict[str, Any]:
+        """Once, after the sequence (and its last loop correction): a final refinement against every
+        keyframe. Returns figures for ``metrics.json`` ({} when the map has none or it is off)."""
+        return {}
+
     @abstractmethod
     def stats(self) -> dict[str, Any]:
         """Size figures for progress and ``metrics.json`` (anchors, Gaussians, ...)."""

@@ -6,7 +6,8 @@
       if keyframe: map.insert; backend.add_keyframe; loop.add_keyframe -> backend.add_loop
                    backend.optimize -> PoseUpdates -> keyframe poses, map.apply_pose_updates
                    map.optimize(window, renderer)
-    end of sequence: loop.drain (loops verified in the background) -> backend.add_loop, backend.optimize
+    end of sequence: loop.drain (loops verified in the background) -> backend.add_loop, backend.optimize;
+      map.refine(every keyframe, renderer) (the final colour refinement, where the map has one)
       callbacks see every record, keyframe, loop and update
 
 The pipeline owns the keyframes and the poses. A frame's pose is stored relative to its reference
@@ -153,6 +154,7 @@ class Pipeline:
             if self.c.loop is not None:  # loops still being verified in the background
                 self._loops(self.c.loop.drain(), result)
                 self._optimize(result)
+            self._refine(result)
         except BaseException as exc:  # keep what was computed; the caller writes it out
             result.error = f"{type(exc).__name__}: {exc}"
             result.error_traceback = traceback.format_exc()
@@ -241,6 +243,15 @@ class Pipeline:
         if self.c.map is not None and self.c.renderer is not None:
             losses = self.c.map.optimize(self._window(result), self.c.renderer)
             result.map_stats.append({"keyframe": kf.id, **(losses or {}), **self.c.map.stats()})
+
+    def _refine(self, result: RunResult) -> None:
+        if self.c.map is None or self.c.renderer is None or not result.keyframes:
+            return
+        figures = self.c.map.refine([kf.with_pose(p) for kf, p in zip(result.keyframes, result.keyframe_poses,
+                                                                      strict=True)], self.c.renderer)
+        if figures:  # the last mapping step's figures stay; the refinement's come beside them
+            last = result.map_stats[-1] if result.map_stats else {"keyframe": len(result.keyframes) - 1}
+            result.map_stats.append({**last, **self.c.map.stats(), **{f"refine_{k}": v for k, v in figures.items()}})
 
     def _loops(self, candidates: list[LoopCandidate], result: RunResult) -> None:
         for candidate in candidates:

@@ -39,6 +39,7 @@ def test_no_argument_run_writes_every_output(tmp_path):
     assert metrics["n_loops"] >= 1 and list((run_dir / "loops").glob("*.png"))
     if "renderer" in metrics["fallbacks"]:  # no CUDA here: gsplat falls back to the CPU rasteriser, and says so
         assert metrics["fallbacks"]["renderer"]["used"] == "cpu"
+        assert metrics["fallbacks"]["map"]["used"] == "hash_lod_cpu"  # and the paper's map to its CPU budget
     assert "giga completed" in proc.stdout and str(run_dir.name) in proc.stdout
     assert elapsed < 300, f"giga with no arguments took {elapsed:.0f} s (budget 5 minutes)"
 
@@ -49,6 +50,20 @@ def test_gt_tracker_on_synthetic_is_exact(tmp_path):
     metrics = read_metrics(tmp_path / "run")
     assert metrics["ate_rmse_m"] < 1e-6 and metrics["ate_alignment"] == "sim3"
     assert metrics["psnr"] is None and "map" in metrics["image_metrics_note"]
+
+
+@pytest.mark.skipif(__import__("torch").cuda.is_available(), reason="the fallback is for machines without CUDA")
+def test_a_fallback_keeps_the_overrides_it_has(tmp_path):
+    """map=hash_lod falls back to its CPU budget, keeping map.iterations=1; renderer.device does not apply to
+    renderer=cpu and is dropped, not an error."""
+    args = [*SMALL, "data.n_frames=8", *ORACLE, "loop=none", "map.iterations=1", "map.refine_iterations=2",
+            "renderer.device=cuda", "eval.lpips=false", f"hydra.run.dir={tmp_path}/run"]
+    proc = run_cli("giga", *args, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    metrics = read_metrics(tmp_path / "run")
+    assert metrics["fallbacks"]["map"]["used"] == "hash_lod_cpu" and "map.cpu_fallback=null" in proc.stdout
+    assert metrics["iterations"] == 1 and metrics["refine_iterations"] == 2  # the final refinement ran too
+    assert metrics["fallbacks"]["renderer"]["used"] == "cpu"
 
 
 def test_unknown_option_lists_the_valid_ones(tmp_path):

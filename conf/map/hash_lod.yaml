@@ -15,6 +15,7 @@ coverage_alpha: 0.0                        # > 0: a keyframe adds points only wh
 fill_landmarks: true                       # depth=none: draw from a depth map interpolated between the tracker's landmarks (false: the landmarks)
 sky_distance: 1000.0                       # metres: invalid pixels of a dense depth map (the synthetic sky) become points this far; 0: off
 iterations: 100                            # optimiser steps per keyframe over the window
+refine_iterations: 1000                    # after the sequence: steps of colour refinement (the reference refines at the end), one random keyframe each; 0: off
 lambda_l1: 0.95
 lambda_dssim: 0.0                          # paper's D-SSIM term; off in the authors' code
 lambda_depth: 0.05                         # L1 to the prior depth
@@ -35,5 +36,6 @@ lr_base_color: 0.01                        # per-Gaussian base colour logits (gi
 lr_exposure: 0.001
 update_batch: 65536                        # anchors per batch of a loop-closure update and of export
 threads: null                              # torch and rasteriser threads while mapping (null: leave them as they are)
+cpu_fallback: hash_lod_cpu                 # without CUDA use this map option (the CPU budget) and say so; null: the paper's budget on the CPU
 device: ${device}
 seed: ${seed}

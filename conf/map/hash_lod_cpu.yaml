@@ -1,4 +1,5 @@
-# The hash LoD map on a CPU budget (the no-argument run: ~60 keyframes in ~3 minutes of mapping):
+# The hash LoD map on a CPU budget, what map=hash_lod (the default) falls back to without CUDA (the
+# no-argument run: ~60 keyframes in ~3 minutes of mapping):
 # the paper's map with fewer steps per keyframe, a keyframe adding points only where the map does not
 # already draw (about 1/3 of the Gaussians per view), and one thread (on a shared 2-core machine a
 # second one made steps several times slower). Figures in docs/benchmarks.md ("Map").
@@ -9,3 +10,5 @@ defaults:
 iterations: 3          # steps per keyframe over the window (paper: 100)
 coverage_alpha: 0.5    # add points only where the map renders alpha < 0.5 (or too far behind them)
 threads: 1
+refine_iterations: 0   # no final colour refinement (300 steps: +5.5 dB on training views, +0.7 novel, 0.5 s each)
+cpu_fallback: null     # this is the CPU budget

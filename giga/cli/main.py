@@ -66,12 +66,22 @@ def run(cfg: DictConfig) -> dict:
 def _recompose(hydra_cfg):
     """A function composing the primary config with ``group=option`` swapped in."""
     from hydra import compose
+    from hydra.errors import ConfigCompositionException
 
     task = list(hydra_cfg.overrides.task)
 
     def recompose(group: str, option: str) -> DictConfig:
+        """``group=option`` with the other overrides; the group's own (``group.key=...``) carry over where the
+        fallback has those keys (map=hash_lod -> hash_lod_cpu keeps map.iterations=...), else they are dropped."""
         keep = [o for o in task if not o.lstrip("+~").startswith((f"{group}=", f"{group}."))]
-        return compose(config_name=hydra_cfg.job.config_name, overrides=[*keep, f"{group}={option}"])[group]
+        own = [o for o in task if o.lstrip("+~").startswith(f"{group}.")]
+        name = hydra_cfg.job.config_name
+        if own:
+            try:
+                return compose(config_name=name, overrides=[*keep, f"{group}={option}", *own])[group]
+            except ConfigCompositionException:  # a key the fallback does not have (renderer.device for renderer=cpu)
+                log.info("%s=%s: the overrides %s do not apply to it and are dropped", group, option, own)
+        return compose(config_name=name, overrides=[*keep, f"{group}={option}"])[group]
 
     return recompose
 

@@ -35,7 +35,7 @@ import numpy as np
 import torch
 
 from giga.device import resolve_device
-from giga.errors import ConfigError
+from giga.errors import ComponentUnavailable, ConfigError
 from giga.interfaces import MapRepresentation, Renderer
 from giga.mapping.decoders import AnchorDecoder
 from giga.mapping.expansion import Points, keyframe_points, level_of_points
@@ -92,6 +92,7 @@ class HashLoDMap(MapRepresentation):
         coverage_alpha: float = 0.0,
         fill_landmarks: bool = False,
         iterations: int = 100,
+        refine_iterations: int = 0,
         lambda_l1: float = 0.95,
         lambda_dssim: float = 0.0,
         lambda_depth: float = 0.05,
@@ -110,15 +111,22 @@ class HashLoDMap(MapRepresentation):
         lr_exposure: float = 0.001,
         update_batch: int = 1 << 16,
         threads: int | None = None,
+        cpu_fallback: str | None = None,
         device: str = "auto",
         seed: int = 0,
     ):
-        sizes, band_list = level_config(voxel_sizes, bands, levels)
-        if iterations < 0 or pixel_subsample < 1 or render_width < 16 or not 0 <= band_slack < 1:
-            raise ConfigError("map: iterations >= 0, pixel_subsample >= 1, render_width >= 16 and "
-                              f"0 <= band_slack < 1 are required, got {iterations}, {pixel_subsample}, "
-                              f"{render_width}, {band_slack}")
         self.device = resolve_device(device)
+        if cpu_fallback and self.device.type == "cpu":
+            raise ComponentUnavailable(
+                f"{iterations} steps per keyframe over a window of views take minutes per keyframe without CUDA; "
+                f"the CPU budget keeps the map.* settings given, map.cpu_fallback=null runs this one on the CPU",
+                fallback=cpu_fallback)
+        sizes, band_list = level_config(voxel_sizes, bands, levels)
+        if (iterations < 0 or refine_iterations < 0 or pixel_subsample < 1 or render_width < 16
+                or not 0 <= band_slack < 1):
+            raise ConfigError("map: iterations >= 0, refine_iterations >= 0, pixel_subsample >= 1, render_width "
+                              f">= 16 and 0 <= band_slack < 1 are required, got {iterations}, {refine_iterations}, "
+                              f"{pixel_subsample}, {render_width}, {band_slack}")
         self.voxel_sizes, self.bands = sizes, band_list
         self.k, self.feature_dim = int(n_offsets), int(feature_dim)
         self.render_width, self.pixel_subsample, self.band_slack = int(render_width), int(pixel_subsample), band_slack
@@ -126,6 +134,7 @@ class HashLoDMap(MapRepresentation):
         self.fill_landmarks = bool(fill_landmarks)
         self._renderer: Renderer | None = None  # the last optimize call's, for coverage_alpha
         self.iterations, self.update_batch, self.seed = int(iterations), int(update_batch), int(seed)
+        self.refine_iterations = int(refine_iterations)
         self.threads = threads
         self.weights = LossWeights(lambda_l1, lambda_dssim, lambda_depth, lambda_iso, lambda_smooth)
         self.lr_offset, self.lr_offset_final, self.lr_offset_steps = lr_offset, lr_offset_final, lr_offset_steps
@@ -294,12 +303,13 @@ class HashLoDMap(MapRepresentation):
             return fit(lambda i: views, self._decode_view, self._loss, renderer, self.params, self.iterations,
                        self._decay_offset_lr)
 
-    def refine(self, keyframes: Sequence[Keyframe], renderer: Renderer, iterations: int) -> dict[str, Any]:
-        """Final colour refinement (the reference's, after the sequence): one random keyframe of
-        ``keyframes`` per step, 0.8 L1 + 0.2 (1 - SSIM) + 0.05 scale volume."""
+    def refine(self, keyframes: Sequence[Keyframe], renderer: Renderer) -> dict[str, Any]:
+        """Final colour refinement (the reference's, after the sequence): ``refine_iterations`` steps,
+        one random keyframe of ``keyframes`` each, 0.8 L1 + 0.2 (1 - SSIM) + 0.05 scale volume."""
         views = [self._views.view(self.keyframes.register(kf)) for kf in keyframes]
-        if not len(self.positions) or not views:
-            return {"iterations": 0, "rolled_back": 0}
+        iterations = self.refine_iterations
+        if not len(self.positions) or not views or not iterations:
+            return {}
         rng = np.random.default_rng([self.seed, self.params.n_steps])
         with torch_threads(self.threads):
             return fit(lambda i: [views[rng.integers(len(views))]], self._decode_view, self._refine_loss, renderer,

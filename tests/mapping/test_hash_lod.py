@@ -353,5 +353,6 @@ def test_mapping_reduces_the_photometric_error():
           f"PSNR {psnr_before:.2f} -> {psnr_after:.2f} dB, {result['s_per_iteration']:.3f} s/step")
     assert result["rolled_back"] == 0 and result["loss"] < result["loss_first"]
     assert l1_after < 0.6 * l1_before and psnr_after > psnr_before + 3.0
-    refined = m.refine(kfs, renderer, iterations=5)
+    m.refine_iterations = 5
+    refined = m.refine(kfs, renderer)
     assert refined["iterations"] == 5 and m.params.all_finite()
