@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 from loop_helpers import DriftingTracker, pose_error, true_revisits
 from omegaconf import OmegaConf
 
@@ -18,6 +19,7 @@ from giga.loop.dbow import DBoWLoopDetector
 from giga.loop.features import OrbSettings, extract_orb
 from giga.loop.pictures import write_loop_pictures
 from giga.loop.structure import on_depth_edge
+from giga.mapping.hash_lod import HashLoDMap
 from giga.pipeline import Components, Pipeline
 from giga.testing.contracts import keyframes_from
 from giga.types import LoopCandidate
@@ -70,7 +72,7 @@ def test_a_wrong_candidate_is_rejected_by_the_geometric_check(vocab, street_keyf
     assert same.accepted
 
 
-def test_wrong_candidate_leaves_the_trajectory_as_it_was(vocab, street):
+def test_wrong_candidate_leaves_the_trajectory_and_the_map_as_they_were(vocab, street):
     """A pipeline whose detector is handed a wrong pair keeps every pose: the check stops it before the backend."""
     _, frames = street
     frames = frames[:45]
@@ -80,14 +82,17 @@ def test_wrong_candidate_leaves_the_trajectory_as_it_was(vocab, street):
             return [(0, 1.0)] if entry.keyframe.id >= 12 else []
 
     detector = WrongPairDetector(min_gap=1, consecutive_hits=1, asynchronous=False)
-    runs = []
+    runs, maps = [], []
     for loop in (None, detector):
-        components = Components(tracker=DriftingTracker(), depth=GroundTruthDepth(), loop=loop, backend=Sim3Backend())
+        maps.append(HashLoDMap(render_width=160, iterations=0, device="cpu"))  # grows from each keyframe's depth
+        components = Components(tracker=DriftingTracker(), depth=GroundTruthDepth(), map=maps[-1], loop=loop,
+                                backend=Sim3Backend())
         runs.append(Pipeline(components).run(frames))
         components.close()
     assert runs[1].completed and runs[1].loops == []
     assert len(detector.rejected) >= 3  # every query tried the wrong pair and failed
     assert np.array_equal(runs[0].poses(), runs[1].poses())
+    assert len(maps[1].positions) > 1000 and torch.equal(maps[0].positions, maps[1].positions)
 
 
 @pytest.mark.slow
