@@ -11,3 +11,4 @@ stride: 1
 building_height: 1.0   # scale of the facades' heights (ablation_lod lowers them to see far)
 hills_distance: 0.0    # metres to a ring of hills around the block (0: none)
 hills_height: 40.0     # their height, metres
+block_aspect: 1.875    # long side / short side of the block (ablation_lod: long straight streets)

@@ -6,8 +6,9 @@ around a ring road whose length is chosen so that frame ``loop_frame`` is back a
 to the left of frame 0, looking the same way), then goes on ``n_frames // 15`` frames so that the
 start is seen again from nearly the same viewpoints: a loop revisit. Frames are rendered on demand
 (see ``giga.data.synthetic_scene``); colour is supersampled 1.5 x 1.5 and averaged, depth is the
-exact z-depth at each pixel centre. ``building_height`` scales the buildings and ``hills_distance``
-(metres, 0: none) rings the block with hills, for views that reach far (``+experiment=ablation_lod``).
+exact z-depth at each pixel centre. ``building_height`` scales the buildings, ``hills_distance``
+(metres, 0: none) rings the block with hills and ``block_aspect`` stretches it into long straight
+streets, for views that reach far (``+experiment=ablation_lod``).
 """
 
 from __future__ import annotations
@@ -34,15 +35,18 @@ class SyntheticStreet(SequenceDataset):
 
     def __init__(self, n_frames: int = 150, width: int = 480, height: int = 144, seed: int = 0,
                  step_m: float = 1.0, start: int = 0, end: int | None = None, stride: int = 1,
-                 building_height: float = 1.0, hills_distance: float = 0.0, hills_height: float = 40.0):
-        if n_frames < 2 or width < 16 or height < 16 or not step_m > 0:
-            raise DatasetError(f"data: synthetic needs n_frames >= 2, width, height >= 16 and step_m > 0, got "
-                               f"n_frames={n_frames}, {width}x{height}, step_m={step_m}")
+                 building_height: float = 1.0, hills_distance: float = 0.0, hills_height: float = 40.0,
+                 block_aspect: float = 1.875):
+        if n_frames < 2 or width < 16 or height < 16 or not step_m > 0 or not block_aspect >= 1:
+            raise DatasetError(f"data: synthetic needs n_frames >= 2, width, height >= 16, step_m > 0 and "
+                               f"block_aspect >= 1, got n_frames={n_frames}, {width}x{height}, step_m={step_m}, "
+                               f"block_aspect={block_aspect}")
         self.n_frames, self.step_m, self._size = int(n_frames), float(step_m), (int(width), int(height))
         lap = max(self.n_frames - self.n_frames // 15, math.ceil(MIN_PERIMETER_M / self.step_m))
         #: The raw frame back at frame 0's place after one lap, or None when the sequence is too short to close.
         self.loop_frame = lap if lap < self.n_frames else None
-        self.street = Street(lap * self.step_m, int(seed), building_height, hills_distance, hills_height)
+        self.street = Street(lap * self.step_m, int(seed), building_height, hills_distance, hills_height,
+                             float(block_aspect))
         self._cache: tuple[int, np.ndarray, np.ndarray] | None = None
         super().__init__(start, end, stride)
 

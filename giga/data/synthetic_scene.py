@@ -67,9 +67,10 @@ class Ring:
     r: float
 
     @classmethod
-    def with_perimeter(cls, perimeter: float) -> Ring:
-        r = perimeter / (4 * (0.8 + 1.5) + 2 * np.pi)
-        return cls(0.8 * r, 1.5 * r, r)
+    def with_perimeter(cls, perimeter: float, aspect: float = 1.875) -> Ring:
+        """The ring of a given length whose long sides (along z) are ``aspect`` times its short ones."""
+        r = perimeter / (4 * 0.8 * (1 + aspect) + 2 * np.pi)
+        return cls(0.8 * r, 0.8 * aspect * r, r)
 
     @property
     def centre_x(self) -> float:
@@ -247,9 +248,9 @@ class Street:
     """The block of one seed: path, buildings, noise; renders any upright camera pose."""
 
     def __init__(self, perimeter: float, seed: int, building_height: float = 1.0, hills_distance: float = 0.0,
-                 hills_height: float = 40.0):
+                 hills_height: float = 40.0, block_aspect: float = 1.875):
         rng = np.random.default_rng(seed)
-        self.ring = Ring.with_perimeter(perimeter)
+        self.ring = Ring.with_perimeter(perimeter, block_aspect)
         self.buildings = make_buildings(self.ring, rng)
         if building_height != 1.0:
             self.buildings = dataclasses.replace(self.buildings, height=self.buildings.height * building_height)

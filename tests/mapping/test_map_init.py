@@ -121,3 +121,21 @@ def test_landmark_depth_is_exact_on_a_plane_and_unknown_outside():
     expected = 10.0 / (1.0 + 0.5 * (u - K.cx) / K.fx + 0.2 * (v - K.cy) / K.fy)
     assert np.allclose(depth[12:38, 12:38], expected, rtol=1e-5)
     assert depth[0, 0] == 0 and depth[47, 63] == 0
+
+
+def test_levels_keep_the_frustum_small_down_a_long_street():
+    """The LoD ablation in small (``+experiment=ablation_lod`` is the full one, 11x): one level keeps every far
+    point of every keyframe at 0.1 m and draws them all; five draw far points from coarse, shared voxels."""
+    from giga.data.synthetic import SyntheticStreet
+    from giga.types import Camera
+
+    data = SyntheticStreet(n_frames=60, width=240, height=72, step_m=4.0, building_height=0.35, hills_distance=400.0,
+                           block_aspect=40.0)
+    kfs = keyframes_from(tuple(data))
+    frustum = {}
+    for levels in (1, 5):
+        m = HashLoDMap(levels=levels, render_width=160, sky_distance=1000.0, device="cpu")
+        for kf in kfs:
+            m.insert(kf)
+        frustum[levels] = np.mean([len(m.select(Camera(kf.pose, kf.frame.intrinsics))) for kf in kfs])
+    assert frustum[5] < frustum[1] / 3, frustum  # measured 1868 vs 6693
