@@ -10,5 +10,5 @@ defaults:
 iterations: 3          # steps per keyframe over the window (paper: 100)
 coverage_alpha: 0.5    # add points only where the map renders alpha < 0.5 (or too far behind them)
 threads: 1
-refine_iterations: 0   # no final colour refinement (300 steps: +5.5 dB on training views, +0.7 novel, 0.5 s each)
+refine_iterations: 150 # final colour refinement: on the no-argument run +21 s, PSNR 24.3 -> 26.2 dB, LPIPS 0.22 -> 0.15
 cpu_fallback: null     # this is the CPU budget
