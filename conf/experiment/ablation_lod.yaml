@@ -25,6 +25,7 @@ map:
   coverage_alpha: 0.0    # the paper's insertion: the 1-level map must pay for what it keeps
   iterations: 1
   render_width: 320
+  refine_iterations: 0
 
 mapping:
   window_recent: 2
