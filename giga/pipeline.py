@@ -92,6 +92,10 @@ class RunResult:
     error_traceback: str | None = None
     interrupted: bool = False
 
+    def posed_keyframe(self, i: int) -> Keyframe:
+        """Keyframe ``i`` with its current (optimised) pose."""
+        return self.keyframes[i].with_pose(self.keyframe_poses[i])
+
     @property
     def completed(self) -> bool:
         return self.error is None
@@ -247,8 +251,7 @@ class Pipeline:
     def _refine(self, result: RunResult) -> None:
         if self.c.map is None or self.c.renderer is None or not result.keyframes:
             return
-        figures = self.c.map.refine([kf.with_pose(p) for kf, p in zip(result.keyframes, result.keyframe_poses,
-                                                                      strict=True)], self.c.renderer)
+        figures = self.c.map.refine([result.posed_keyframe(i) for i in range(len(result.keyframes))], self.c.renderer)
         if figures:  # the last mapping step's figures stay; the refinement's come beside them
             last = result.map_stats[-1] if result.map_stats else {"keyframe": len(result.keyframes) - 1}
             result.map_stats.append({**last, **self.c.map.stats(), **{f"refine_{k}": v for k, v in figures.items()}})
@@ -281,7 +284,7 @@ class Pipeline:
         recent = list(range(max(0, len(kfs) - self.window_recent), len(kfs)))
         older = range(0, recent[0])
         picked = self.rng.sample(older, min(self.window_random, len(older)))
-        return [kfs[i].with_pose(result.keyframe_poses[i]) for i in sorted(picked) + recent]
+        return [result.posed_keyframe(i) for i in sorted(picked) + recent]
 
     def _emit(self, event: str, *args) -> None:
         for callback in self.callbacks:

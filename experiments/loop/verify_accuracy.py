@@ -15,10 +15,11 @@ from dataclasses import replace
 import numpy as np
 
 from giga.data.synthetic import SyntheticStreet
-from giga.geometry import inverse, rotation_angle_deg
+from giga.geometry import inverse
 from giga.loop.dbow import DBoWLoopDetector
 from giga.loop.structure import EDGE_DEPTH_RATIO
 from giga.testing.contracts import keyframes_from
+from giga.testing.poses import pose_error
 
 VARIANTS = {  # name: (ORB levels, max_rotation_std_deg, depth-edge ratio)
     "8 levels, inlier gates only": (8, 1e9, 1e9),
@@ -27,12 +28,6 @@ VARIANTS = {  # name: (ORB levels, max_rotation_std_deg, depth-edge ratio)
     "8 levels, edge filter, gate 0.15 deg": (8, 0.15, EDGE_DEPTH_RATIO),
     "3 levels, edge filter, gate 0.15 deg (default)": (3, 0.15, EDGE_DEPTH_RATIO),
 }
-
-
-def pose_error(estimate: np.ndarray, truth: np.ndarray) -> tuple[float, float]:
-    scale = np.cbrt(np.linalg.det(estimate[:3, :3]))
-    return (float(np.linalg.norm(estimate[:3, 3] - truth[:3, 3])),
-            rotation_angle_deg((inverse(truth) @ estimate)[:3, :3] / scale))
 
 
 def main() -> None:

@@ -72,8 +72,6 @@ class Verification:
     inliers: int = 0
     matches: int = 0
     pixels: tuple[np.ndarray, np.ndarray] = field(default_factory=_no_pixels)  # inliers: query, match [n, 2]
-    position_std_m: float = float("nan")  # 1-sigma of the query camera's position in the match keyframe (PnP)
-    rotation_std_deg: float = float("nan")
 
 
 def _match(a: KeyframeFeatures, b: KeyframeFeatures, ratio: float) -> np.ndarray:
@@ -115,25 +113,20 @@ def verify(q_kf: Keyframe, q: KeyframeFeatures, m_kf: Keyframe, m: KeyframeFeatu
     rejected = _gate(len(inl), len(pairs), s)  # again under the refined pose: the count reported and drawn
     if rejected is not None:
         return rejected
-    pos_std, rot_std = pose_uncertainty(query_T_match, obj[inl], img[inl], K)
+    rot_std = rotation_uncertainty_deg(query_T_match, obj[inl], img[inl], K)
     if rot_std > s.max_rotation_std_deg:  # e.g. every inlier on one far facade: rotation trades for translation
         return Verification(False, f"pose not determined: rotation 1-sigma {rot_std:.2f} deg > "
-                            f"{s.max_rotation_std_deg} ({len(inl)} inliers)", inliers=len(inl), matches=len(pairs),
-                            position_std_m=pos_std, rotation_std_deg=rot_std)
+                            f"{s.max_rotation_std_deg} ({len(inl)} inliers)", inliers=len(inl), matches=len(pairs))
     match_T_query = inverse(query_T_match)
     match_T_query[:3, :3] *= _relative_scale(q_kf, q, m_struct, query_T_match, s)
     pixels = (q.keypoints[pairs[inl, 0]], m_struct.features.keypoints[pairs[inl, 1]])
-    return Verification(True, f"pnp ({m_struct.source})", match_T_query, len(inl), len(pairs), pixels,
-                        pos_std, rot_std)
+    return Verification(True, f"pnp ({m_struct.source})", match_T_query, len(inl), len(pairs), pixels)
 
 
-def pose_uncertainty(query_T_match: np.ndarray, obj: np.ndarray, img: np.ndarray, K: np.ndarray,
-                     min_sigma_px: float = 0.5) -> tuple[float, float]:
-    """1-sigma (position m, rotation deg) of a PnP pose along its worst direction: sigma^2 (J^T J)^-1.
-
-    sigma is the inliers' reprojection RMS (at least ``min_sigma_px``). The position is the query camera's
-    centre in the match frame, whose first-order change under a left perturbation (w, v) is -R^T v.
-    """
+def rotation_uncertainty_deg(query_T_match: np.ndarray, obj: np.ndarray, img: np.ndarray, K: np.ndarray,
+                             min_sigma_px: float = 0.5) -> float:
+    """1-sigma rotation of a PnP pose along its worst direction, from sigma^2 (J^T J)^-1 over the 6 pose
+    parameters (left perturbation), sigma the inliers' reprojection RMS (at least ``min_sigma_px``)."""
     cam = obj @ query_T_match[:3, :3].T + query_T_match[:3, 3]
     x, y, z = cam.T
     fx, fy = K[0, 0], K[1, 1]
@@ -148,9 +141,8 @@ def pose_uncertainty(query_T_match: np.ndarray, obj: np.ndarray, img: np.ndarray
     try:
         cov = sigma2 * np.linalg.inv(J.T @ J)
     except np.linalg.LinAlgError:
-        return float("inf"), float("inf")
-    rot, pos = np.linalg.eigvalsh(cov[:3, :3])[-1], np.linalg.eigvalsh(cov[3:, 3:])[-1]
-    return float(np.sqrt(max(pos, 0.0))), float(np.degrees(np.sqrt(max(rot, 0.0))))
+        return float("inf")
+    return float(np.degrees(np.sqrt(max(np.linalg.eigvalsh(cov[:3, :3])[-1], 0.0))))
 
 
 def _reprojection_error(query_T_match: np.ndarray, obj: np.ndarray, img: np.ndarray, K: np.ndarray) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Helpers of the loop tests: the true revisits of a keyframe list, relative-pose errors, and a
+"""Helpers of the loop tests: the true revisits of a keyframe list and a
 tracker whose odometry drifts (ground-truth motion between frames with a constant yaw bias: not a
 stand-in for a real tracker's behaviour but a controlled one, the heading error growing linearly
 with distance, which is what loop closure is there to undo)."""
@@ -47,9 +47,3 @@ def true_revisits(keyframes, min_gap: int, radius_m: float = 3.0, max_angle_deg:
                 break
     return out
 
-
-def pose_error(estimate: np.ndarray, truth: np.ndarray) -> tuple[float, float]:
-    """(translation m, rotation deg) between two relative poses (scale compared separately)."""
-    s = np.cbrt(np.linalg.det(estimate[:3, :3]))
-    err = inverse(truth) @ estimate
-    return float(np.linalg.norm(estimate[:3, 3] - truth[:3, 3])), rotation_angle_deg(err[:3, :3] / s)

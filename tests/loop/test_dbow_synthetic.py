@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from loop_helpers import DriftingTracker, pose_error, true_revisits
+from loop_helpers import DriftingTracker, true_revisits
 from omegaconf import OmegaConf
 
 from giga.backend.sim3 import Sim3Backend
@@ -22,6 +22,7 @@ from giga.loop.structure import on_depth_edge
 from giga.mapping.hash_lod import HashLoDMap
 from giga.pipeline import Components, Pipeline
 from giga.testing.contracts import keyframes_from
+from giga.testing.poses import pose_error
 from giga.types import LoopCandidate
 
 # The lap is 47 keyframes at the gt tracker's 3 m spacing: the authors' 50-keyframe gap is longer than the lap.

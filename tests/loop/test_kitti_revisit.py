@@ -16,7 +16,6 @@ from dataclasses import replace
 import cv2
 import numpy as np
 import pytest
-from loop_helpers import pose_error
 
 from giga.backend.sim3 import Sim3Backend
 from giga.data.kitti import KittiOdometry
@@ -24,6 +23,7 @@ from giga.eval.trajectory import align_trajectory
 from giga.geometry import inverse, make_pose, so3_exp
 from giga.loop.dbow import DBoWLoopDetector
 from giga.loop.features import OrbSettings, extract_orb
+from giga.testing.poses import pose_error
 from giga.types import Keyframe, TrackResult
 
 ORB = OrbSettings(n_features=1500)

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 
 from giga.geometry import make_pose, so3_exp
-from giga.loop.verify import pose_uncertainty
+from giga.loop.verify import rotation_uncertainty_deg
 
 K = np.array([[288.0, 0.0, 239.5], [0.0, 288.0, 71.5], [0.0, 0.0, 1.0]])
 
@@ -42,11 +42,12 @@ def test_predicted_rotation_spread_matches_monte_carlo():
     for depths in ((3.0, 40.0), (28.0, 32.0)):  # well spread in depth, and all on one far plane (weak)
         T, X = scene(depths, spread=0.7)
         img = project(T, X) + np.random.default_rng(2).normal(0, 1.0, (len(X), 2))
-        _, predicted = pose_uncertainty(T, X, img, K)
+        predicted = rotation_uncertainty_deg(T, X, img, K)
         measured = monte_carlo_rotation_std(T, X, sigma_px=1.0)
         assert 0.7 < predicted / measured < 1.4, (depths, predicted, measured)
 
 
 def test_one_far_plane_is_less_determined_than_a_deep_scene():
-    deep, far = (pose_uncertainty(T, X, project(T, X), K)[1] for T, X in (scene((3, 40), 0.7), scene((28, 32), 0.7)))
+    scenes = (scene((3, 40), 0.7), scene((28, 32), 0.7))
+    deep, far = (rotation_uncertainty_deg(T, X, project(T, X), K) for T, X in scenes)
     assert far > 3 * deep
