@@ -28,6 +28,7 @@ eval:
   lpips: true
   render_width: 480  # views are rendered this wide and upsampled bicubically for the metrics (paper)
   heldout_every: 5   # every 5th non-keyframe is kept as a novel view for psnr_novel etc.
+  max_lost_fraction: 0.5  # more frames lost than this share: status degraded, exit code 3
 
 hydra:
   run:

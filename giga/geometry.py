@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 _EPS = 1e-10
+ROTATION_TOLERANCE = 1e-3  # on |R^T R - I|: loose enough for poses printed with 6 digits (KITTI)
 
 
 def hat(v: np.ndarray) -> np.ndarray:
@@ -174,3 +175,62 @@ def is_finite_pose(T: np.ndarray) -> bool:
     """True when a 4x4 pose has only finite entries and a non-degenerate rotation block."""
     T = np.asarray(T)
     return bool(T.shape == (4, 4) and np.all(np.isfinite(T)) and abs(np.linalg.det(T[:3, :3])) > 1e-12)
+
+
+def _pose_errors(poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per pose of [N, 4, 4]: (finite [N] bool, largest |last row - [0, 0, 0, 1]| [N], largest entry of
+    |R^T R - I| [N], det R [N]); the three numbers are those of the pose with non-finite entries zeroed."""
+    poses = np.asarray(poses, dtype=np.float64)
+    finite = np.all(np.isfinite(poses), axis=(1, 2))
+    poses = np.where(np.isfinite(poses), poses, 0.0)
+    R = poses[:, :3, :3]
+    with np.errstate(over="ignore", invalid="ignore"):  # entries of 1e200 give inf errors: invalid, as they should
+        last_row = np.max(np.abs(poses[:, 3] - [0.0, 0.0, 0.0, 1.0]), axis=1)
+        ortho = np.max(np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)), axis=(1, 2))
+        det = np.linalg.det(R)
+    return finite, last_row, ortho, det
+
+
+def invalid_poses(poses: np.ndarray, tol: float = ROTATION_TOLERANCE) -> np.ndarray:
+    """[N] bool: which of poses [N, 4, 4] are not finite SE(3) poses (orthonormal rotation with det 1,
+    last row [0, 0, 0, 1], all within ``tol``)."""
+    finite, last_row, ortho, det = _pose_errors(poses)
+    return ~finite | (last_row > tol) | (ortho > tol) | (det <= 0.0)  # orthonormal and det > 0: det 1
+
+
+def pose_problem(T: np.ndarray, tol: float = ROTATION_TOLERANCE) -> str | None:
+    """Why the 4x4 ``T`` is not a finite SE(3) pose (``invalid_poses``), as a phrase for a message;
+    None when it is one."""
+    T = np.asarray(T, dtype=np.float64)
+    if T.shape != (4, 4):
+        return f"the pose has shape {T.shape}, not 4x4"
+    (finite,), (last_row,), (ortho,), (det,) = _pose_errors(T[None])
+    if not finite:
+        return "the pose holds non-finite values"
+    if last_row > tol:
+        return f"the last row is {np.round(T[3], 6).tolist()}, not [0, 0, 0, 1]"
+    if ortho > tol:
+        return f"the rotation is not orthonormal (|R^T R - I| = {ortho:.2g})"
+    if det <= 0.0:
+        return f"the rotation has determinant {det:.3g}, not 1 (a reflection)"
+    return None
+
+
+def is_valid_pose(T: np.ndarray, tol: float = ROTATION_TOLERANCE) -> bool:
+    """True for a finite SE(3) pose: orthonormal rotation with det 1 and last row [0, 0, 0, 1]."""
+    return pose_problem(T, tol) is None
+
+
+def project_to_se3(poses: np.ndarray) -> np.ndarray:
+    """[..., 4, 4] copies of finite poses with each rotation block replaced by its nearest rotation (SVD).
+
+    Divides out a Sim(3) scale and any drift from orthonormality; a reflection becomes the nearest
+    proper rotation. The last row is reset to [0, 0, 0, 1].
+    """
+    poses = np.array(poses, dtype=np.float64)
+    U, _, Vt = np.linalg.svd(poses[..., :3, :3])
+    flip = np.linalg.det(U @ Vt) < 0
+    U[flip, :, 2] *= -1.0  # keep det +1
+    poses[..., :3, :3] = U @ Vt
+    poses[..., 3, :] = [0.0, 0.0, 0.0, 1.0]
+    return poses

@@ -1,22 +1,29 @@
 """Writing a run folder: trajectories, metrics, plot, map. Called once, whatever the outcome.
 
+``status`` in metrics.json is ``failed`` when an error stopped the run, ``degraded`` when no frame
+was processed or more than ``eval.max_lost_fraction`` of them were lost, else ``completed``.
+
 Trajectory metrics and the plot come from ``giga.eval.run_folder.evaluate_run``, the same code that
 ``giga-eval RUN_DIR`` runs later, so a live run and a re-evaluation cannot disagree.
 """
 
 from __future__ import annotations
 
-import json
 import logging
 import resource
 import sys
 from pathlib import Path
 
 from giga import __version__
-from giga.eval.run_folder import evaluate_run, write_trajectories
+from giga.errors import ConfigError
+from giga.eval.run_folder import METRICS, evaluate_run, write_json, write_trajectories
+from giga.eval.trajectory import empty_metrics
 from giga.eval.views import evaluate_views
+from giga.geometry import project_to_se3
 
 log = logging.getLogger("giga")
+
+MAX_LOST_FRACTION = 0.5  # default eval.max_lost_fraction: more lost frames than this, and a run is degraded
 
 
 def peak_rss_mb() -> float:
@@ -25,15 +32,42 @@ def peak_rss_mb() -> float:
 
 
 def write_run(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dict:
-    """Write every output file for ``result`` into ``run_dir``; return the metrics."""
+    """Write every output file for ``result`` into ``run_dir``; return the metrics.
+
+    metrics.json is written first and rewritten after each later step, so a step that fails (image
+    metrics, loop pictures, the map, the trajectory evaluation) is recorded and never loses the
+    files written before it.
+    """
     run_dir.mkdir(parents=True, exist_ok=True)
+    path = run_dir / METRICS
     n = len(result.frames)
+    metrics = _run_metrics(result, dataset, components, fallbacks, max_lost_fraction(cfg))
+    write_json(path, metrics)
+    if n:
+        _write_trajectories(run_dir, result, metrics)
+    if cfg.eval.image_metrics:
+        metrics.update(_image_metrics(result, components, cfg, run_dir / "renders"))
+    if result.loops:
+        _loop_pictures(run_dir / "loops", result, components)
+    if components.map is not None and cfg.output.save_map and n:
+        metrics["map_file"] = _save_map(components.map, run_dir)
+    write_json(path, metrics)
+    if n:  # what the trajectory files hold, however many of them were written
+        metrics = _evaluate(run_dir, cfg.eval.alignment, metrics)
+    return metrics
+
+
+def _run_metrics(result, dataset, components, fallbacks, max_lost: float) -> dict:
+    """Everything metrics.json says before the trajectory is evaluated."""
+    n = len(result.frames)
+    counts = frame_counts(result.frames)
     metrics: dict = {
-        "status": "completed" if result.completed else "failed",
+        "status": run_status(result, counts, max_lost),
         "error": result.error,
         "n_frames": n,
         "n_keyframes": len(result.keyframes),
         "n_loops": len(result.loops),
+        **counts,
         "skipped_frames": len(dataset.skipped_frames),
         "wall_s": round(result.wall_s, 3),
         "fps": round(n / result.wall_s, 3) if result.wall_s > 0 else None,
@@ -47,18 +81,67 @@ def write_run(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dic
         metrics["skipped_files"] = dataset.skipped_frames
     if result.map_stats:
         metrics.update({k: v for k, v in result.map_stats[-1].items() if k != "keyframe"})
-    if n:
-        write_trajectories(run_dir, result.timestamps(), result.poses(), result.keyframe_mask(), result.gt_poses())
-    if cfg.eval.image_metrics:
-        metrics.update(_image_metrics(result, components, cfg, run_dir / "renders"))
-    if result.loops:
-        _loop_pictures(run_dir / "loops", result, components)
-    if components.map is not None and cfg.output.save_map and n:
-        metrics["map_file"] = _save_map(components.map, run_dir)
-    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2))
-    if n:
-        metrics = evaluate_run(run_dir, alignment=cfg.eval.alignment)
     return metrics
+
+
+def frame_counts(records) -> dict[str, int]:
+    """``n_lost``, ``n_predicted`` and ``n_stationary`` of the frame records.
+
+    Predicted: the pipeline replaced the tracker's pose (``predicted``), or the tracker itself
+    reported the frame lost and extrapolated its pose (``model == "lost"``).
+    """
+    diagnostics = [r.diagnostics or {} for r in records]
+    return {
+        "n_lost": sum(bool(r.tracking_lost) for r in records),
+        "n_predicted": sum(bool(d.get("predicted")) or d.get("model") == "lost" for d in diagnostics),
+        "n_stationary": sum(d.get("model") == "stationary" for d in diagnostics),
+    }
+
+
+def run_status(result, counts: dict[str, int], max_lost: float = MAX_LOST_FRACTION) -> str:
+    """``failed`` (an error stopped the run), ``degraded`` (no frame processed, or more than
+    ``max_lost`` of the frames lost) or ``completed``."""
+    if not result.completed:
+        return "failed"
+    n = len(result.frames)
+    if n == 0 or counts["n_lost"] > max_lost * n:
+        return "degraded"
+    return "completed"
+
+
+def max_lost_fraction(cfg) -> float:
+    """``eval.max_lost_fraction`` (default 0.5), checked to lie in [0, 1]."""
+    value = cfg.eval.get("max_lost_fraction", MAX_LOST_FRACTION)
+    if not isinstance(value, int | float) or isinstance(value, bool) or not 0.0 <= value <= 1.0:
+        raise ConfigError(f"eval.max_lost_fraction={value!r} must be a fraction in [0, 1] "
+                          f"(the share of lost frames above which a run is degraded; default {MAX_LOST_FRACTION})")
+    return float(value)
+
+
+def _write_trajectories(run_dir: Path, result, metrics: dict) -> None:
+    """The trajectory files, rotations projected onto SO(3) first: a pose that drifted off SO(3)
+    (or a backend's Sim(3) scale) is written as the nearest rotation rather than refused by the
+    quaternion conversion. A failure is recorded as ``trajectory_note`` in metrics.json."""
+    try:
+        write_trajectories(run_dir, result.timestamps(), project_to_se3(result.poses()), result.keyframe_mask(),
+                           result.gt_poses())
+    except Exception as exc:  # the metrics written so far stay
+        log.exception("writing the trajectories failed")
+        metrics["trajectory_note"] = f"writing the trajectories failed: {type(exc).__name__}: {exc}"
+        write_json(run_dir / METRICS, metrics)
+
+
+def _evaluate(run_dir: Path, alignment: str, metrics: dict) -> dict:
+    """``evaluate_run``; when it fails (evo, an alignment, a file it cannot read back), the metrics
+    so far with every trajectory metric None and the error in ``eval_note``."""
+    try:
+        return evaluate_run(run_dir, alignment=alignment)
+    except Exception as exc:
+        log.exception("evaluating the trajectory failed")
+        note = f"trajectory evaluation failed: {type(exc).__name__}: {exc}"
+        metrics = {**metrics, **empty_metrics(alignment, metrics["n_frames"], note)}
+        write_json(run_dir / METRICS, metrics)
+        return metrics
 
 
 def _image_metrics(result, components, cfg, renders_dir: Path) -> dict:

@@ -12,8 +12,9 @@
 
 The pipeline owns the keyframes and the poses. A frame's pose is stored relative to its reference
 keyframe, so when the backend moves keyframes every frame follows its own. Components never see
-each other. A failure mid-sequence stops the loop but returns what was computed, for the caller to
-write out.
+each other. A pose the tracker gets wrong (non-finite, or a rotation that is not one) is replaced by
+a constant-velocity prediction and the frame flagged lost; a failure mid-sequence stops the loop but
+returns what was computed, for the caller to write out.
 """
 
 from __future__ import annotations
@@ -23,15 +24,15 @@ import random
 import time
 import traceback
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from giga.callbacks.base import Callback
-from giga.geometry import inverse, is_finite_pose
+from giga.geometry import inverse, is_finite_pose, pose_problem, project_to_se3, relative, se3_exp, se3_log
 from giga.interfaces import Backend, DepthModel, LoopDetector, MapRepresentation, Renderer, Tracker
-from giga.types import Camera, Frame, Keyframe, LoopCandidate, PoseUpdates, TrackingContext
+from giga.types import Camera, Frame, Keyframe, LoopCandidate, PoseUpdates, TrackingContext, TrackResult
 
 log = logging.getLogger(__name__)
 
@@ -174,8 +175,14 @@ class Pipeline:
         depth = self.c.depth.predict(frame) if self.c.depth is not None else None
         context = self._context(result)
         track = self.c.tracker.track(frame, depth, context)
-        if not is_finite_pose(track.pose):
-            raise RuntimeError(f"{self.c.tracker.describe()} returned a non-finite pose for frame {frame.index}")
+        problem = pose_problem(track.pose)
+        if problem is None:
+            # Within tolerance but not exactly rigid: stored as the nearest SE(3) pose, because the
+            # inverse of a slightly skewed keyframe pose (ref_T_cam, then the next previous_pose)
+            # triples the skew at every keyframe until the pose is garbage (1e-6 to 1e-3 in 6 keyframes).
+            track = replace(track, pose=project_to_se3(track.pose))
+        else:
+            track = self._predicted(track, problem, frame, result)
         is_keyframe = track.is_keyframe or not result.keyframes
         if is_keyframe:
             kf = Keyframe(id=len(result.keyframes), frame=frame, pose=track.pose, depth=depth, track=track)
@@ -196,11 +203,68 @@ class Pipeline:
             diagnostics=dict(track.diagnostics),
         )
         result.frames.append(record)
+        if not track.tracking_lost:
+            self._bridge_lost_frames(result)
         if not is_keyframe and self._keep_heldout():
             result.heldout.append((frame, len(result.frames) - 1))
         if is_keyframe:
             self._keyframe(result.keyframes[-1], result)
         self._emit("on_frame", result, record)
+
+    def _bridge_lost_frames(self, result: RunResult) -> None:
+        """Re-place the lost frames just before this tracked one on the geodesic between the tracked
+        frames around them: once tracking is back, where the camera went during the gap is known
+        at both ends, and the constant-velocity guesses made during it are replaced."""
+        end = len(result.frames) - 1
+        start = end - 1
+        while start >= 0 and result.frames[start].tracking_lost:
+            start -= 1
+        if start < 0 or start == end - 1:
+            return
+        before, after = self._frame_pose(result, start), self._frame_pose(result, end)
+        step = se3_log(relative(before, after))
+        for i in range(start + 1, end):
+            record = result.frames[i]
+            pose = before @ se3_exp(step * (i - start) / (end - start))
+            ref_T_cam = inverse(result.keyframe_poses[record.keyframe_id]) @ pose
+            result.frames[i] = replace(record, ref_T_cam=ref_T_cam, diagnostics={**record.diagnostics,
+                                                                                  "bridged": True})
+
+    def _predicted(self, track: TrackResult, problem: str, frame: Frame, result: RunResult) -> TrackResult:
+        """The tracker's answer with its unusable pose replaced by a prediction, flagged lost.
+
+        A predicted frame never starts a keyframe (except the very first frame, which must) and
+        carries no landmarks: the map and the backend see only poses the tracker stands behind.
+        """
+        finite = bool(np.all(np.isfinite(np.asarray(track.pose, dtype=np.float64))))
+        reason = f"invalid pose from tracker: {problem}" if finite else "non-finite pose from tracker"
+        log.warning("frame %d: %s (%s); predicting its pose from the previous motion", frame.index, reason,
+                    self.c.tracker.describe())
+        diagnostics = dict(track.diagnostics)
+        if "reason" in diagnostics:  # the tracker's own reason stays beside ours
+            diagnostics["tracker_reason"] = diagnostics["reason"]
+        diagnostics.update(predicted=True, reason=reason)
+        return TrackResult(pose=self._prediction(result), is_keyframe=not result.keyframes, tracking_lost=True,
+                           diagnostics=diagnostics)
+
+    def _prediction(self, result: RunResult) -> np.ndarray:
+        """[4, 4] constant velocity: the previous pose moved by the last inter-frame motion.
+
+        The previous pose alone after one frame, identity before any. Stored poses are all rigid
+        (tracked or themselves predicted), so the last motion is finite.
+        """
+        if not result.frames:
+            return np.eye(4)
+        previous = self._frame_pose(result, -1)
+        if len(result.frames) < 2:
+            return previous
+        return project_to_se3(previous @ relative(self._frame_pose(result, -2), previous))
+
+    @staticmethod
+    def _frame_pose(result: RunResult, i: int) -> np.ndarray:
+        """[4, 4] current world_T_cam of ``result.frames[i]``, following its optimised keyframe."""
+        record = result.frames[i]
+        return result.keyframe_poses[record.keyframe_id] @ record.ref_T_cam
 
     def _keep_heldout(self) -> bool:
         """Every ``heldout_every``-th non-keyframe is kept for novel-view evaluation (maps only)."""
@@ -210,10 +274,9 @@ class Pipeline:
     def _context(self, result: RunResult) -> TrackingContext:
         if not result.frames:
             return TrackingContext(**self._map_hooks())
-        last = result.frames[-1]
         kf_pose = result.keyframe_poses[-1]
         return TrackingContext(
-            previous_pose=result.keyframe_poses[last.keyframe_id] @ last.ref_T_cam,
+            previous_pose=self._frame_pose(result, -1),
             keyframe_pose=kf_pose,
             keyframe_index=result.keyframes[-1].frame.index,
             **self._map_hooks(),
@@ -270,9 +333,13 @@ class Pipeline:
                 self._apply(updates, result)
 
     def _apply(self, updates: PoseUpdates, result: RunResult) -> None:
+        bad = [kf_id for kf_id, pose in zip(updates.keyframe_ids, updates.new_poses, strict=True)
+               if not is_finite_pose(pose)]
+        if bad:  # one solution is a whole: applying the rest of it would tear the graph apart
+            log.warning("%s returned a non-finite pose for keyframe(s) %s: update of %d keyframes dropped",
+                        self.c.backend.describe(), bad[:5], len(updates))
+            return
         for kf_id, pose in zip(updates.keyframe_ids, updates.new_poses, strict=True):
-            if not is_finite_pose(pose):
-                raise RuntimeError(f"backend returned a non-finite pose for keyframe {kf_id}")
             result.keyframe_poses[kf_id] = np.array(pose, dtype=np.float64)
         if self.c.map is not None:
             self.c.map.apply_pose_updates(updates)

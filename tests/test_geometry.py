@@ -56,3 +56,35 @@ def test_rotation_angle_and_finiteness():
     bad[0, 3] = np.nan
     assert not g.is_finite_pose(bad)
     assert g.is_finite_pose(np.eye(4))
+
+
+def test_pose_validity_and_its_reason():
+    R = g.so3_exp(np.array([0.2, -0.4, 1.0]))
+    good = g.make_pose(R, [1.0, 2.0, 3.0])
+    sheared, reflected, bottom, nan = good.copy(), good.copy(), good.copy(), good.copy()
+    sheared[0, :3] += [0.0, 0.01, 0.0]
+    reflected[:3, 2] *= -1.0
+    bottom[3, 3] = 2.0
+    nan[1, 3] = np.nan
+    assert g.is_valid_pose(good) and g.pose_problem(good) is None
+    assert g.is_valid_pose(np.round(good, 6))  # 6 printed digits (KITTI) are within the tolerance
+    assert "not orthonormal" in g.pose_problem(sheared)
+    assert "determinant -1" in g.pose_problem(reflected)
+    assert "last row" in g.pose_problem(bottom)
+    assert "non-finite" in g.pose_problem(nan)
+    assert not g.is_valid_pose(g.make_pose(R, [0, 0, 0], scale=2.0))  # a Sim(3) scale is not SE(3)
+    assert not g.is_valid_pose(np.eye(3))
+    stack = np.stack([good, sheared, reflected, bottom, nan, good * 1e200])
+    np.testing.assert_array_equal(g.invalid_poses(stack), [False, True, True, True, True, True])
+
+
+def test_project_to_se3_gives_the_nearest_rotation():
+    R = g.so3_exp(np.array([0.3, 0.1, -0.7]))
+    noisy = g.make_pose(R, [1.0, 0.0, 0.0], scale=1e11)
+    noisy[:3, :3] += 1e8 * np.random.default_rng(0).normal(size=(3, 3))
+    reflected = g.make_pose(R @ np.diag([1.0, 1.0, -1.0]), [0.0, 2.0, 0.0])
+    out = g.project_to_se3(np.stack([noisy, reflected]))
+    assert not g.invalid_poses(out).any()
+    np.testing.assert_allclose(out[0, :3, :3], R, atol=1e-2)
+    np.testing.assert_allclose(out[:, :3, 3], [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0]])  # translations kept
+    np.testing.assert_allclose(g.project_to_se3(g.make_pose(R, [1, 2, 3])), g.make_pose(R, [1, 2, 3]), atol=1e-12)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from giga.geometry import make_pose
+from giga.geometry import is_valid_pose, make_pose
 from giga.interfaces import Backend, Tracker
 from giga.pipeline import Components, Pipeline
 from giga.tracking.ground_truth import GroundTruthTracker
@@ -42,20 +42,84 @@ def test_failure_mid_sequence_keeps_what_was_computed():
     assert len(result.frames) == 10 and result.poses().shape == (10, 4, 4)
 
 
-class NaNTracker(Tracker):
+class CorruptingTracker(GroundTruthTracker):
+    """The ground truth, except that frames ``at`` get ``bad`` as their pose (the input under test)."""
+
+    def __init__(self, at, bad):
+        super().__init__(min_translation_m=1.0, max_interval=0)
+        self.at, self.bad = set(at), bad
+
     def track(self, frame, depth, context):
-        pose = np.full((4, 4), np.nan) if frame.index == 4 else frame.gt_pose
-        return TrackResult(pose, is_keyframe=True)
+        result = super().track(frame, depth, context)
+        if frame.index in self.at:
+            return TrackResult(self.bad.copy(), is_keyframe=True, diagnostics={"model": "essential"})
+        return result
 
 
-def test_non_finite_pose_is_refused_not_stored():
-    result = Pipeline(Components(tracker=NaNTracker())).run(straight_drive(8))
-    assert "non-finite" in result.error and len(result.frames) == 4
-    assert np.all(np.isfinite(result.poses()))
+def skewed_pose():
+    """A 'pose' whose rotation block is sheared: what a diverging tracker hands back."""
+    pose = make_pose(np.eye(3), [0.0, 0.0, 1.0])
+    pose[0, 1] = 0.4
+    return pose
 
 
-class ShiftSecondKeyframe(Backend):
-    """Moves keyframe 1 by +1 m in x once three keyframes exist."""
+@pytest.mark.parametrize("bad, reason", [(np.full((4, 4), np.nan), "non-finite pose from tracker"),
+                                         (skewed_pose(), "invalid pose from tracker: the rotation is not orthonormal")])
+def test_unusable_pose_is_predicted_and_the_run_goes_on(bad, reason, caplog):
+    frames = straight_drive(10)
+    with caplog.at_level("WARNING", logger="giga.pipeline"):
+        result = Pipeline(Components(tracker=CorruptingTracker(at={4, 5}, bad=bad))).run(frames)
+    assert result.completed and len(result.frames) == 10
+    poses = result.poses()
+    assert all(is_valid_pose(T) for T in poses)
+    # constant velocity from the last motion (0.5 m per frame): the prediction is the ground truth here
+    np.testing.assert_allclose(poses, np.stack([f.gt_pose for f in frames]), atol=1e-9)
+    for r in result.frames:
+        predicted = r.index in (4, 5)
+        assert r.tracking_lost == predicted and r.diagnostics.get("predicted", False) == predicted
+        if predicted:
+            assert r.diagnostics["reason"].startswith(reason) and not r.is_keyframe
+    assert sum("predicting its pose" in m for m in caplog.messages) == 2  # one warning per frame
+
+
+def test_unusable_first_poses_are_identity_then_the_previous_pose():
+    frames = straight_drive(4)
+    result = Pipeline(Components(tracker=CorruptingTracker(at={0, 1}, bad=np.full((4, 4), np.inf)))).run(frames)
+    assert result.completed and result.frames[0].is_keyframe  # the first frame still founds the map
+    np.testing.assert_allclose(result.poses()[:2], np.stack([np.eye(4), np.eye(4)]))
+    assert [r.tracking_lost for r in result.frames] == [True, True, False, False]
+
+
+class SkewingTracker(GroundTruthTracker):
+    """Composes the true motion onto the pipeline's previous pose with a slight shear (1e-5, as
+    rounding and refinement leave): well within tolerance, the input under test."""
+
+    def __init__(self):
+        super().__init__(min_translation_m=1.0, max_interval=0)
+        self.previous_gt = None
+
+    def track(self, frame, depth, context):
+        result = super().track(frame, depth, context)
+        if self.previous_gt is not None:
+            motion = np.linalg.inv(self.previous_gt) @ frame.gt_pose
+            motion[0, 1] += 1e-5
+            result = TrackResult(context.previous_pose @ motion, result.is_keyframe)
+        self.previous_gt = frame.gt_pose
+        return result
+
+
+def test_slightly_skewed_poses_are_stored_rigid_and_do_not_compound():
+    """Stored as they come, the skew would triple at every keyframe (through ref_T_cam and the next
+    previous_pose) and pass the 1e-3 tolerance within a few keyframes; stored rigid, it never adds up."""
+    frames = straight_drive(40)  # a keyframe every 2 frames: 20 keyframes
+    result = Pipeline(Components(tracker=SkewingTracker())).run(frames)
+    assert result.completed and not any(r.tracking_lost for r in result.frames)
+    assert max(np.abs(T[:3, :3].T @ T[:3, :3] - np.eye(3)).max() for T in result.poses()) < 1e-12
+    np.testing.assert_allclose(result.poses(), np.stack([f.gt_pose for f in frames]), atol=1e-3)
+
+
+class OneShotBackend(Backend):
+    """A backend that answers once, when three keyframes exist, with ``update(poses)``."""
 
     def __init__(self):
         self.poses, self.done = [], False
@@ -70,9 +134,38 @@ class ShiftSecondKeyframe(Backend):
         if len(self.poses) < 3 or self.done:
             return None
         self.done = True
-        new = self.poses[1].copy()
+        return self.update(self.poses)
+
+    def update(self, poses) -> PoseUpdates:
+        raise NotImplementedError
+
+
+class NaNBackend(OneShotBackend):
+    """A backend whose one solution holds a non-finite pose."""
+
+    def update(self, poses):
+        new = np.stack(poses[:3]).copy()
+        new[0, 0, 3] += 1.0
+        new[2] = np.nan
+        return PoseUpdates((0, 1, 2), np.stack(poses[:3]), new)
+
+
+def test_non_finite_backend_update_is_dropped(caplog):
+    frames = straight_drive(12)
+    tracker = GroundTruthTracker(min_translation_m=0, min_rotation_deg=0, max_interval=4)
+    with caplog.at_level("WARNING", logger="giga.pipeline"):
+        result = Pipeline(Components(tracker=tracker, backend=NaNBackend())).run(frames)
+    assert result.completed and "update of 3 keyframes dropped" in caplog.text
+    np.testing.assert_allclose(result.poses(), np.stack([f.gt_pose for f in frames]))  # nothing applied
+
+
+class ShiftSecondKeyframe(OneShotBackend):
+    """Moves keyframe 1 by +1 m in x once three keyframes exist."""
+
+    def update(self, poses):
+        new = poses[1].copy()
         new[0, 3] += 1.0
-        return PoseUpdates((1,), self.poses[1][None], new[None])
+        return PoseUpdates((1,), poses[1][None], new[None])
 
 
 def test_frames_follow_their_keyframe_after_an_update():

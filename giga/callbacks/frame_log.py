@@ -37,8 +37,10 @@ class FrameLogCallback(Callback):
             "keyframe": record.is_keyframe,
             "keyframe_id": record.keyframe_id,
             "tracking_lost": record.tracking_lost,
-            **{k: _jsonable(v) for k, v in record.diagnostics.items()},
         }
+        # The record's fields win: a tracker's own ``keyframe`` / ``tracking_lost`` diagnostics are its
+        # proposal, which the pipeline may overrule (the first frame, a predicted pose).
+        line.update({k: _jsonable(v) for k, v in record.diagnostics.items() if k not in line})
         self._file.write(json.dumps(line) + "\n")
         self._file.flush()
 

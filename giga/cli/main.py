@@ -2,6 +2,10 @@
 
 Plugins are loaded and their config folders handed to Hydra before ``hydra.main`` parses the
 command line, so plugin options are selectable and listed in Hydra's own error messages.
+
+Exit codes: 0 completed, 1 failed (an error stopped the run; its outputs are written), 2 bad input
+(config or dataset, before any frame), 3 degraded (no frame processed, or most frames lost), 130
+interrupted. A degraded job of a sweep (``-m``) does not stop the sweep: its metrics.json says so.
 """
 
 from __future__ import annotations
@@ -14,21 +18,31 @@ from omegaconf import DictConfig
 
 log = logging.getLogger("giga")
 
+EXIT_CODES = {"completed": 0, "failed": 1, "bad_input": 2, "degraded": 3}
+EXIT_INTERRUPTED = 130  # Ctrl-C, as a shell reports SIGINT
+
+
+def exit_code(status: str) -> int:
+    """The process exit code of a run's ``status`` (metrics.json)."""
+    return EXIT_CODES[status]
+
 
 def run(cfg: DictConfig) -> dict:
     """Build everything from ``cfg``, run the sequence, write the run folder; return the metrics."""
     from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
 
     from giga.build import build_components, check_config, check_requirements, instantiate
     from giga.callbacks.frame_log import FrameLogCallback
     from giga.callbacks.progress import ProgressCallback
-    from giga.outputs import write_run
+    from giga.outputs import max_lost_fraction, write_run
     from giga.pipeline import Pipeline
 
     hydra_cfg = HydraConfig.get()
     run_dir = Path(hydra_cfg.runtime.output_dir)
     choices = dict(hydra_cfg.runtime.choices)
     check_config(cfg)
+    max_lost_fraction(cfg)  # a bad value fails now, not after the run
     dataset = instantiate(cfg.data, "data")
     components, fallbacks = build_components(cfg, choices, _recompose(hydra_cfg), dataset)
     callbacks = []
@@ -53,13 +67,20 @@ def run(cfg: DictConfig) -> dict:
         components.close()
         if hasattr(dataset, "close"):
             dataset.close()
-    _summary(metrics, run_dir)
+    code = EXIT_INTERRUPTED if result.interrupted else exit_code(metrics["status"])
+    if metrics["status"] == "degraded" and hydra_cfg.mode == RunMode.MULTIRUN:
+        code = 0  # one degraded job must not end the sweep's other jobs: its metrics.json says degraded
+    _summary(metrics, run_dir, code)
     if result.interrupted:
         raise KeyboardInterrupt
     if not result.completed:
         log.error("the run failed (%s); what was computed is in %s", result.error, run_dir)
         log.debug(result.error_traceback)
-        sys.exit(1)
+    elif metrics["status"] == "degraded":
+        log.error("the run is degraded: %d of %d frames lost (eval.max_lost_fraction=%s); outputs in %s",
+                  metrics["n_lost"], metrics["n_frames"], cfg.eval.get("max_lost_fraction"), run_dir)
+    if code:
+        sys.exit(code)
     return metrics
 
 
@@ -101,13 +122,16 @@ def _seed(seed: int) -> None:
         pass
 
 
-def _summary(metrics: dict, run_dir: Path) -> None:
+def _summary(metrics: dict, run_dir: Path, code: int) -> None:
     def fmt(v, unit=""):
         return "n/a" if v is None else (f"{v:.4g}{unit}" if isinstance(v, float) else f"{v}{unit}")
 
     lines = [
-        f"giga {metrics['status']}: {metrics['n_frames']} frames, {metrics['n_keyframes']} keyframes, "
+        f"giga {metrics['status']} (exit {code}): {metrics['n_frames']} frames, {metrics['n_keyframes']} keyframes, "
         f"{metrics['n_loops']} loops, {fmt(metrics.get('fps'))} frames/s, peak {fmt(metrics.get('peak_rss_mb'))} MB",
+        f"  lost {metrics.get('n_lost', 0)}, predicted {metrics.get('n_predicted', 0)}, "
+        f"stationary {metrics.get('n_stationary', 0)} frames"
+        + ("" if code == 0 else "   (exit codes: 0 completed, 1 failed, 2 bad input, 3 degraded)"),
         f"  ATE ({metrics.get('ate_alignment')}) {fmt(metrics.get('ate_rmse_m'), ' m')}   "
         f"RPE {fmt(metrics.get('rpe_trans_m'), ' m')} / {fmt(metrics.get('rpe_rot_deg'), ' deg')}   "
         f"KITTI drift {fmt(metrics.get('kitti_t_err_pct'), ' %')}",
@@ -131,7 +155,7 @@ def _app(cfg: DictConfig) -> None:
     except GigaError as exc:
         log.error("%s", exc)
         print(f"giga: error: {exc}", file=sys.stderr, flush=True)
-        sys.exit(2)
+        sys.exit(exit_code("bad_input"))
 
 
 def main() -> None:

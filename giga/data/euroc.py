@@ -16,7 +16,7 @@ import numpy as np
 
 from giga.data.base import SequenceDataset, SequenceIndex, check_image_sizes, expand, read_image, require_dir
 from giga.data.calib import Undistorter, check_calibrated_size, make_intrinsics
-from giga.data.tables import read_file_list, read_numbers
+from giga.data.tables import line_numbers, read_file_list, read_numbers
 from giga.data.trajectory import interpolate_poses, poses_from_quaternions
 from giga.errors import DatasetError
 
@@ -86,7 +86,7 @@ class EurocMav(SequenceDataset):
         if gt_path.is_file():
             rows = read_numbers(gt_path, 8, "'timestamp, p_x, p_y, p_z, q_w, q_x, q_y, q_z, ...'", sep=",",
                                 at_least=True)
-            world_T_body = poses_from_quaternions(rows[:, 1:4], rows[:, [5, 6, 7, 4]], gt_path)
+            world_T_body = poses_from_quaternions(rows[:, 1:4], rows[:, [5, 6, 7, 4]], gt_path, line_numbers(gt_path))
             poses, inside = interpolate_poses(times, rows[:, 0] * 1e-9, world_T_body, gt_path)
             if not inside.any():
                 raise DatasetError(f"no image of {csv} lies within the time span of {gt_path}: wrong ground truth?")

@@ -23,7 +23,7 @@ import numpy as np
 
 from giga.data.base import SequenceDataset, SequenceIndex, check_image_sizes, expand, list_images, require_dir
 from giga.data.calib import check_calibrated_size, make_intrinsics
-from giga.data.tables import read_numbers
+from giga.data.tables import line_numbers, read_numbers
 from giga.data.trajectory import interpolate_poses, poses_from_quaternions
 from giga.errors import DatasetError
 
@@ -57,7 +57,7 @@ def read_poses(folder: Path) -> tuple[np.ndarray, np.ndarray, Path] | None:
         times = rows[:, 0]
     else:
         return None
-    return times, poses_from_quaternions(rows[:, 1:4], rows[:, 4:8], path), path
+    return times, poses_from_quaternions(rows[:, 1:4], rows[:, 4:8], path, line_numbers(path)), path
 
 
 class FourSeasons(SequenceDataset):

@@ -15,7 +15,8 @@ import numpy as np
 
 from giga.data.base import SequenceDataset, SequenceIndex, check_image_sizes, check_same_length, expand, list_images
 from giga.data.calib import make_intrinsics
-from giga.data.tables import calib_matrix, read_calib_rows, read_numbers
+from giga.data.tables import calib_matrix, line_numbers, read_calib_rows, read_numbers
+from giga.data.trajectory import check_poses
 from giga.errors import DatasetError
 
 KITTI_FPS = 10.0
@@ -33,11 +34,12 @@ def rectified_offset(P_ref: np.ndarray, P_cam: np.ndarray) -> np.ndarray:
 
 
 def read_kitti_poses(path: Path) -> np.ndarray:
-    """[N, 4, 4] from a KITTI pose file: 12 numbers (a row-major 3x4) per line."""
+    """[N, 4, 4] from a KITTI pose file: 12 numbers (a row-major 3x4) per line, each pose checked
+    (finite, orthonormal rotation with det 1: ``check_poses``)."""
     rows = read_numbers(path, 12, "12 numbers (a row-major 3x4 world_T_cam)")
     poses = np.tile(np.eye(4), (len(rows), 1, 1))
     poses[:, :3, :] = rows.reshape(-1, 3, 4)
-    return poses
+    return check_poses(poses, path, line_numbers(path))
 
 
 class KittiOdometry(SequenceDataset):

@@ -16,7 +16,8 @@ import numpy as np
 from giga.data.base import SequenceDataset, SequenceIndex, check_image_sizes, check_same_length, expand, list_images
 from giga.data.calib import make_intrinsics
 from giga.data.kitti import KITTI_FPS, rectified_offset
-from giga.data.tables import calib_matrix, read_calib_rows, read_numbers, read_rows
+from giga.data.tables import calib_matrix, line_numbers, read_calib_rows, read_numbers, read_rows
+from giga.data.trajectory import check_poses
 from giga.errors import DatasetError
 
 log = logging.getLogger(__name__)
@@ -81,7 +82,8 @@ class Kitti360(SequenceDataset):
         poses_path = self.root / "data_poses" / self.sequence / "cam0_to_world.txt"
         if poses_path.is_file():
             rows = read_numbers(poses_path, 17, "a frame number and 16 numbers (a row-major 4x4)")
-            by_frame = dict(zip(rows[:, 0].astype(int), rows[:, 1:].reshape(-1, 4, 4), strict=True))
+            poses = check_poses(rows[:, 1:].reshape(-1, 4, 4), poses_path, line_numbers(poses_path))
+            by_frame = dict(zip(rows[:, 0].astype(int), poses, strict=True))
             keep = np.array([f in by_frame for f in frame_ids])
             if keep.any():
                 log.info("%s: %d of %d frames have a pose in %s: keeping only those", self.sequence,

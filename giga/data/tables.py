@@ -47,6 +47,11 @@ def read_numbers(path: Path, ncols: int, layout: str, sep: str | None = None, at
     return np.array(values, dtype=np.float64).reshape(-1, ncols)
 
 
+def line_numbers(path: Path) -> np.ndarray:
+    """[N] 1-based line numbers of the rows ``read_numbers`` returns: its content lines, in order."""
+    return np.array([n for n, _ in _content_lines(path)], dtype=np.int64)
+
+
 def read_calib_rows(path: Path) -> dict[str, str]:
     """``KEY: values`` lines of a calibration file (KITTI ``calib.txt``, KITTI-360 ``perspective.txt``)."""
     rows = {}

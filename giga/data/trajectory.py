@@ -12,18 +12,35 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from giga.errors import DatasetError
+from giga.geometry import invalid_poses, pose_problem
 
 
-def poses_from_quaternions(translations: np.ndarray, quats_xyzw: np.ndarray, path: Path) -> np.ndarray:
-    """[N, 4, 4] poses from translations [N, 3] and unit quaternions [N, 4] (x, y, z, w)."""
+def check_poses(poses: np.ndarray, path: Path, lines: np.ndarray | None = None) -> np.ndarray:
+    """``poses`` [N, 4, 4] when every one is a finite rigid pose (orthonormal rotation within
+    ``giga.geometry.ROTATION_TOLERANCE``, det 1); else DatasetError naming ``path`` and the 1-based
+    line of the first bad one (``lines`` [N], default 1..N)."""
+    bad = np.flatnonzero(invalid_poses(poses))
+    if len(bad):
+        i = int(bad[0])
+        line = int(lines[i]) if lines is not None else i + 1
+        raise DatasetError(f"{path} line {line}: {pose_problem(poses[i])}; fix or remove that line")
+    return poses
+
+
+def poses_from_quaternions(translations: np.ndarray, quats_xyzw: np.ndarray, path: Path,
+                           lines: np.ndarray | None = None) -> np.ndarray:
+    """[N, 4, 4] poses from translations [N, 3] and unit quaternions [N, 4] (x, y, z, w), checked by
+    ``check_poses``; ``lines`` [N] are the rows' 1-based line numbers in ``path`` (default 1..N)."""
+    lines = np.arange(1, len(translations) + 1) if lines is None else np.asarray(lines)
     norms = np.linalg.norm(quats_xyzw, axis=1)
     bad = np.flatnonzero(~(np.isfinite(norms) & (norms > 1e-9)))
     if len(bad):
-        raise DatasetError(f"{path}: pose {bad[0]} has a zero or non-finite quaternion: every pose needs a rotation")
+        raise DatasetError(f"{path} line {lines[bad[0]]}: the quaternion is zero or non-finite; fix or remove "
+                           "that line (every pose needs a rotation)")
     poses = np.tile(np.eye(4), (len(translations), 1, 1))
     poses[:, :3, :3] = Rotation.from_quat(quats_xyzw).as_matrix()
     poses[:, :3, 3] = translations
-    return poses
+    return check_poses(poses, path, lines)
 
 
 def nearest(times: np.ndarray, ref_times: np.ndarray, max_dt: float) -> np.ndarray:

@@ -16,7 +16,7 @@ import numpy as np
 
 from giga.data.base import SequenceDataset, SequenceIndex, check_image_sizes, expand, require_dir
 from giga.data.calib import make_intrinsics
-from giga.data.tables import read_file_list, read_numbers
+from giga.data.tables import line_numbers, read_file_list, read_numbers
 from giga.data.trajectory import nearest, poses_from_quaternions
 from giga.errors import DatasetError
 
@@ -82,7 +82,8 @@ class TumRgbd(SequenceDataset):
             if not keep.any():
                 raise DatasetError(f"no rgb frame of {self.folder} is within data.max_dt={self.max_dt} s of a pose "
                                    f"in {gt_path}: check the file or raise data.max_dt")
-            gt = poses_from_quaternions(rows[match[keep], 1:4], rows[match[keep], 4:8], gt_path)
+            all_gt = poses_from_quaternions(rows[:, 1:4], rows[:, 4:8], gt_path, line_numbers(gt_path))
+            gt = all_gt[match[keep]]
             times, images = times[keep], [images[i] for i in np.flatnonzero(keep)]
             depths = None if depths is None else [depths[i] for i in np.flatnonzero(keep)]
 

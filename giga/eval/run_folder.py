@@ -8,6 +8,7 @@ timestamps, when the dataset has ground truth), ``trajectory.png`` and ``metrics
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -80,6 +81,15 @@ def read_run(run_dir: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | 
     return stamps, est, gt, mask
 
 
+def write_json(path: str | Path, values: dict[str, Any]) -> None:
+    """Write ``values`` as JSON through a temporary file and ``os.replace``, so that a run killed
+    mid-write leaves the previous file whole rather than half of the new one."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(values, indent=2) + "\n")
+    os.replace(tmp, path)
+
+
 def _merge_metrics(path: Path, values: dict[str, Any]) -> dict[str, Any]:
     """Update ``metrics.json`` with ``values``, keeping its other keys; return the merged metrics."""
     merged: dict[str, Any] = {}
@@ -89,7 +99,7 @@ def _merge_metrics(path: Path, values: dict[str, Any]) -> dict[str, Any]:
         except json.JSONDecodeError as e:
             raise DatasetError(f"{path} is not valid JSON ({e}): remove or repair it") from e
     merged.update(values)
-    path.write_text(json.dumps(merged, indent=2) + "\n")
+    write_json(path, merged)
     return merged
 
 

@@ -153,6 +153,38 @@ def test_kitti_bad_inputs(kitti, tmp_path):
         KittiOdometry(kitti)
 
 
+def kitti_row(R, t=(1.0, 0.0, 2.0)) -> str:
+    """One line of a KITTI poses file, printed with 6 digits as the official files are."""
+    return " ".join(f"{v:.6e}" for v in np.hstack([np.asarray(R, float), np.reshape(t, (3, 1))]).ravel())
+
+
+SHEARED = np.array([[1.0, 0.4, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+
+
+@pytest.mark.parametrize(
+    ("rotation", "match"),
+    [
+        (SHEARED, r"00.txt line 3: the rotation is not orthonormal \(\|R\^T R - I\| = 0.4\); fix or remove that line$"),
+        (np.diag([1.0, 1.0, -1.0]), r"00.txt line 3: the rotation has determinant -1, not 1 \(a reflection\); fix or"),
+        (np.full((3, 3), np.nan), r"00.txt line 3: the pose holds non-finite values; fix or remove that line$"),
+    ],
+    ids=["not_orthonormal", "reflection", "nan"],
+)
+def test_kitti_bad_ground_truth_pose_names_its_line(kitti, rotation, match):
+    lines = pose_rows_3x4(6).splitlines()
+    lines[2] = kitti_row(rotation)
+    (kitti / "poses" / "00.txt").write_text("\n".join(lines) + "\n")
+    with pytest.raises(DatasetError, match=match) as info:
+        KittiOdometry(kitti)
+    assert "\n" not in str(info.value) and str(info.value).count(";") == 1  # one sentence
+
+
+def test_kitti_ground_truth_printed_with_six_digits_is_accepted(kitti):
+    R = Rotation.from_euler("xyz", [3.0, -41.0, 7.5], degrees=True).as_matrix()
+    (kitti / "poses" / "00.txt").write_text("".join(kitti_row(R, (i, 0, 2 * i)) + "\n" for i in range(6)))
+    np.testing.assert_allclose(KittiOdometry(kitti).gt_poses[:, :3, :3], np.tile(R, (6, 1, 1)), atol=1e-6)
+
+
 def test_empty_image_folder_and_bad_selection(kitti):
     for p in (kitti / "sequences" / "00" / "image_2").iterdir():
         p.unlink()
@@ -232,6 +264,15 @@ def test_kitti360_bad_inputs(kitti360):
         Kitti360(kitti360, sequence=3)
 
 
+def test_kitti360_bad_ground_truth_pose_names_its_line(kitti360):
+    path = kitti360 / "data_poses" / DRIVE / "cam0_to_world.txt"
+    lines = path.read_text().splitlines()
+    lines[1] = lines[1].rsplit(" ", 1)[0] + " 2.000000"  # the last row [0, 0, 0, 2]
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(DatasetError, match=r"cam0_to_world.txt line 2: the last row is \[0.0, 0.0, 0.0, 2.0\]"):
+        Kitti360(kitti360, sequence=3)
+
+
 # ---------------------------------------------------------------------------------------------- TUM
 
 
@@ -291,6 +332,16 @@ def test_tum_bad_inputs(tum, tmp_path):
     (renamed / "rgb.txt").unlink()
     with pytest.raises(DatasetError, match="rgb.txt"):
         TumRgbd(renamed, fx=1, fy=1, cx=1, cy=1)
+
+
+def test_tum_bad_ground_truth_pose_names_its_line(tum):
+    path = tum / "groundtruth.txt"
+    lines = path.read_text().splitlines()  # a header comment, then one pose a line
+    fields = lines[3].split()
+    lines[3] = " ".join([fields[0], "nan", *fields[2:]])
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(DatasetError, match="groundtruth.txt line 4: the pose holds non-finite values; fix or remove"):
+        TumRgbd(tum)
 
 
 # -------------------------------------------------------------------------------------------- EuRoC
@@ -361,6 +412,16 @@ def test_euroc_bad_inputs(euroc):
         EurocMav(seq)
 
 
+def test_euroc_bad_ground_truth_quaternion_names_its_line(euroc):
+    path = euroc / "MH_01_easy" / "mav0" / "state_groundtruth_estimate0" / "data.csv"
+    lines = path.read_text().splitlines()
+    fields = lines[2].split(",")
+    lines[2] = ",".join([*fields[:4], "0", "0", "0", "0", *fields[8:]])  # q = 0
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(DatasetError, match="data.csv line 3: the quaternion is zero or non-finite; fix or remove"):
+        EurocMav(euroc / "MH_01_easy")
+
+
 # ----------------------------------------------------------------------------------------- 4Seasons
 
 
@@ -402,6 +463,15 @@ def test_fourseasons_vio_fallback_and_bad_calibration(fourseasons):
     (fourseasons / "calibration" / "undistorted_calib_0.txt").unlink()
     with pytest.raises(DatasetError, match="undistorted_calib_0.txt does not exist"):
         FourSeasons(rec)
+
+
+def test_fourseasons_bad_ground_truth_pose_names_its_line(fourseasons):
+    path = fourseasons / "recording_2020-03-24_17-36-22" / "GNSSPoses.txt"
+    lines = path.read_text().splitlines()
+    lines[2] = lines[2].replace(", 0, 0, 0, 0, 0, 1,", ", inf, 0, 0, 0, 0, 1,", 1)
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(DatasetError, match="GNSSPoses.txt line 3: the pose holds non-finite values"):
+        FourSeasons(fourseasons, sequence="recording_2020-03-24_17-36-22")
 
 
 # --------------------------------------------------------------------------------------------- A2D2
