@@ -12,3 +12,5 @@ building_height: 1.0   # scale of the facades' heights (ablation_lod lowers them
 hills_distance: 0.0    # metres to a ring of hills around the block (0: none)
 hills_height: 40.0     # their height, metres
 block_aspect: 1.875    # long side / short side of the block (ablation_lod: long straight streets)
+stops: null             # [[frame, length], ...]: the car waits length frames from raw frame `frame`
+speeds: null            # [[frame, factor], ...]: from raw frame `frame` on it drives factor * step_m per frame

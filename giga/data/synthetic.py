@@ -8,7 +8,10 @@ start is seen again from nearly the same viewpoints: a loop revisit. Frames are 
 (see ``giga.data.synthetic_scene``); colour is supersampled 1.5 x 1.5 and averaged, depth is the
 exact z-depth at each pixel centre. ``building_height`` scales the buildings, ``hills_distance``
 (metres, 0: none) rings the block with hills and ``block_aspect`` stretches it into long straight
-streets, for views that reach far (``+experiment=ablation_lod``).
+streets, for views that reach far (``+experiment=ablation_lod``). ``stops`` ([frame, length] pairs:
+the car waits ``length`` frames from raw frame ``frame``) and ``speeds`` ([frame, factor] pairs: from
+raw frame ``frame`` on, ``factor`` times ``step_m`` per frame) drive it as traffic does; the lap and
+its revisit stay where they were (the block is sized to the distance driven).
 """
 
 from __future__ import annotations
@@ -36,16 +39,21 @@ class SyntheticStreet(SequenceDataset):
     def __init__(self, n_frames: int = 150, width: int = 480, height: int = 144, seed: int = 0,
                  step_m: float = 1.0, start: int = 0, end: int | None = None, stride: int = 1,
                  building_height: float = 1.0, hills_distance: float = 0.0, hills_height: float = 40.0,
-                 block_aspect: float = 1.875):
+                 block_aspect: float = 1.875, stops: list | None = None, speeds: list | None = None):
         if n_frames < 2 or width < 16 or height < 16 or not step_m > 0 or not block_aspect >= 1:
             raise DatasetError(f"data: synthetic needs n_frames >= 2, width, height >= 16, step_m > 0 and "
                                f"block_aspect >= 1, got n_frames={n_frames}, {width}x{height}, step_m={step_m}, "
                                f"block_aspect={block_aspect}")
         self.n_frames, self.step_m, self._size = int(n_frames), float(step_m), (int(width), int(height))
-        lap = max(self.n_frames - self.n_frames // 15, math.ceil(MIN_PERIMETER_M / self.step_m))
+        self.distances = driven_distances(self.n_frames, self.step_m, stops or [], speeds or [])  # [N] metres
+        # The lap ends n_frames // 15 frames before the end, whatever the stops and speeds before it.
+        lap_end = self.n_frames - self.n_frames // 15
+        perimeter = max(self.distances[lap_end] if lap_end < self.n_frames else 0.0,
+                        math.ceil(MIN_PERIMETER_M / self.step_m) * self.step_m)
+        back = np.flatnonzero(self.distances >= perimeter - 1e-9)
         #: The raw frame back at frame 0's place after one lap, or None when the sequence is too short to close.
-        self.loop_frame = lap if lap < self.n_frames else None
-        self.street = Street(lap * self.step_m, int(seed), building_height, hills_distance, hills_height,
+        self.loop_frame = int(back[0]) if len(back) else None
+        self.street = Street(perimeter, int(seed), building_height, hills_distance, hills_height,
                              float(block_aspect))
         self._cache: tuple[int, np.ndarray, np.ndarray] | None = None
         super().__init__(start, end, stride)
@@ -61,7 +69,7 @@ class SyntheticStreet(SequenceDataset):
             images=[f"synthetic#{i}" for i in range(self.n_frames)],
             timestamps=np.arange(self.n_frames) / FPS,
             intrinsics=Intrinsics(0.6 * w, 0.6 * w, (w - 1) / 2, (h - 1) / 2, w, h),
-            gt_poses=self.street.poses(np.arange(self.n_frames) * self.step_m),
+            gt_poses=self.street.poses(self.distances),
             depths=[f"synthetic#{i}" for i in range(self.n_frames)],
         )
 
@@ -83,3 +91,26 @@ class SyntheticStreet(SequenceDataset):
 
     def _load_depth(self, raw: int) -> np.ndarray:
         return self.render(raw)[1]
+
+
+def driven_distances(n_frames: int, step_m: float, stops: list, speeds: list) -> np.ndarray:
+    """[N] metres along the road at each raw frame: ``step_m`` per frame, times the ``speeds`` factor
+    in force, 0 during ``stops``."""
+    steps = np.full(n_frames, float(step_m))
+    for entry in sorted(speeds):
+        frame, factor = _pair(entry, "speeds")
+        if not factor > 0:
+            raise DatasetError(f"data.speeds: factor must be > 0, got {entry}")
+        steps[int(frame):] = step_m * float(factor)
+    for entry in stops:
+        frame, length = _pair(entry, "stops")
+        steps[int(frame):int(frame) + int(length)] = 0.0
+    return np.concatenate([[0.0], np.cumsum(steps[:-1])])
+
+
+def _pair(entry, key: str) -> tuple[float, float]:
+    try:
+        a, b = entry
+        return float(a), float(b)
+    except (TypeError, ValueError):
+        raise DatasetError(f"data.{key}: each entry must be a pair [frame, value], got {entry!r}") from None

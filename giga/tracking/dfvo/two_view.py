@@ -97,6 +97,18 @@ def rotation_from_bearings(pts_ref: np.ndarray, pts_cur: np.ndarray, K: np.ndarr
     return U @ D @ Vt
 
 
+def rotation_free_flow(pts_ref: np.ndarray, pts_cur: np.ndarray, K: np.ndarray, ref_R_cur: np.ndarray) -> np.ndarray:
+    """[M] px the matches moved once the rotation is taken out: what translation alone did (parallax).
+
+    A camera that only turns moves every pixel by the homography ``K R K^-1``; what remains is
+    the parallax that makes depth (and the length of the translation) measurable.
+    """
+    x = _homogeneous(pts_cur) @ (K @ ref_R_cur @ np.linalg.inv(K)).T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rotated = x[:, :2] / x[:, 2:3]
+    return np.nan_to_num(np.linalg.norm(pts_ref - rotated, axis=1), nan=np.inf)
+
+
 @dataclass(frozen=True)
 class TwoView:
     """The outcome of the model selection for one pair of views."""
