@@ -231,3 +231,16 @@ def test_config_holds_every_constructor_argument_with_its_default():
     assert config.pop("_target_") == "giga.data.synthetic.SyntheticStreet"
     assert config == {name: p.default for name, p in params.items() if name != "self"}
     assert len(instantiate({"_target_": "giga.data.synthetic.SyntheticStreet", **config, "n_frames": 5})) == 5
+
+
+def test_stops_and_speed_changes_follow_the_distance_driven():
+    plain = SyntheticStreet(n_frames=150)
+    traffic = SyntheticStreet(n_frames=150, stops=[[30, 10]], speeds=[[60, 0.5], [80, 1.0]])
+    poses = traffic.index.gt_poses
+    assert all(np.array_equal(poses[30], poses[i]) for i in range(31, 40))  # waiting
+    steps = np.linalg.norm(np.diff(poses[:, :3, 3], axis=0), axis=1)
+    assert steps[65] == pytest.approx(0.5, rel=0.05) and steps[85] == pytest.approx(1.0, rel=0.05)
+    assert traffic.loop_frame == plain.loop_frame  # the block is sized so that the lap still closes there
+    np.testing.assert_allclose(poses[traffic.loop_frame][:3, 3], poses[0][:3, 3], atol=0.5)
+    with pytest.raises(DatasetError, match="data.stops"):
+        SyntheticStreet(n_frames=50, stops=[3])
