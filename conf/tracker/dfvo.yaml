@@ -40,7 +40,7 @@ keyframe_max_interval: 0       # and/or every this many frames (0: off)
 max_lost_frames: 10          # after this many lost frames in a row, restart from the current one
 refine_noise_px: 0.3         # matches noisier than this (MAD on the first pair; DISK, ORB ~0.4 px, SIFT ~0.1) are
                              # refined to sub-pixel by Lucas-Kanade (0: always, .inf: never)
-window_size: 8               # bundle adjustment over this many recent keyframes and their shared tracks (0: off)
+window_size: 8               # depth=none: bundle adjustment over this many recent keyframes and their tracks (0: off)
 window_fixed: 2              # the oldest ones are held fixed: they keep the gauge and the scale
 window_iterations: 5         # Levenberg-Marquardt iterations per keyframe
 window_huber_px: 1.5         # robust (Huber) reprojection loss beyond this

@@ -19,8 +19,8 @@ displacement of the matches once the fitted rotation is taken out. Then
 5. nothing fits -> "lost": a constant-velocity prediction, flagged, and the reference is kept so
    that the next good frame is matched against the last good one.
 
-At each keyframe whose motion was measured, the window (``window``) bundle-adjusts the recent
-keyframes and the tracks they share, refining the new keyframe's pose and its structure: the
+Without a depth model, at each keyframe whose motion was measured, the window (``window``)
+bundle-adjusts the recent keyframes and the tracks they share, refining the new keyframe's pose and its structure: the
 monocular scale is then carried by points seen from many viewpoints, not re-estimated pair by pair.
 
 Diagnostics per frame: n_keypoints, n_matches, n_inliers, model ("init" | "E" | "H" | "PnP" |
@@ -232,10 +232,11 @@ class DFVOTracker(Tracker):
         is_keyframe = self.gate.is_keyframe(flow, pose, context.keyframe_pose, since)
         if is_keyframe:
             self.gate.reset(view.gray, view.keypoints, view.features.scores)
-        if motion.structure is not None:
-            # The window's keyframes are spaced by parallax, not by the keyframe gate's flow: in a
-            # turn the gate fires at every frame, and a window of frames a few centimetres apart
-            # cannot hold the scale.
+        if motion.structure is not None and view.depth is None:
+            # Monocular only: with a depth model the scale is measured at every frame (and the window
+            # made the street with exact depth worse, docs/benchmarks.md). Window keyframes are spaced
+            # by parallax, not by the keyframe gate's flow: in a turn the gate fires at every frame,
+            # and a window of frames a few centimetres apart cannot hold the scale.
             self._window_parallax += diag.get("parallax_px") or 0.0
             if self._window_parallax >= self.window_parallax_px:
                 self._window_parallax = 0.0
