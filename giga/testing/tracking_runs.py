@@ -13,6 +13,7 @@ import numpy as np
 
 from giga.eval.trajectory import evaluate_trajectory
 from giga.interfaces import Tracker
+from giga.pipeline import Components, Pipeline
 from giga.types import Frame
 
 
@@ -62,8 +63,6 @@ class TrackingRun:
 
 def run_tracker(tracker: Tracker, frames: list[Frame]) -> TrackingRun:
     """Track ``frames`` through the pipeline with no other component (it bridges lost frames)."""
-    from giga.pipeline import Components, Pipeline
-
     start = time.perf_counter()
     result = Pipeline(Components(tracker=tracker)).run(frames)
     seconds = time.perf_counter() - start

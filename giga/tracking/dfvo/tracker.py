@@ -289,8 +289,7 @@ class DFVOTracker(Tracker):
         """(lowest, highest) believable speed per frame, or None while there is no history."""
         if not self._speeds or not np.isfinite(self.max_speed_ratio):
             return None
-        recent = float(np.median(list(self._speeds)[-RECENT_SPEEDS:]))
-        typical = float(np.median(self._speeds))
+        recent, typical = self._speed_now(), float(np.median(self._speeds))
         return recent / self.max_speed_ratio, self.max_speed_ratio * max(recent, 0.25 * typical)
 
     def _lost_result(self, previous: np.ndarray, view: _View, diag: dict, reason: str, start: float) -> TrackResult:
@@ -379,6 +378,7 @@ class DFVOTracker(Tracker):
                        int(tv.inliers.sum()), None, None)
 
     def _speed_now(self) -> float:
+        """The recent measured speed per frame (1: the unit, before any)."""
         return float(np.median(list(self._speeds)[-RECENT_SPEEDS:])) if self._speeds else 1.0
 
     def _direction(self) -> np.ndarray:

@@ -30,7 +30,6 @@ class WindowKeyframe:
 class WindowUpdate:
     odom_T_cam: np.ndarray  # [4, 4] the newest keyframe, refined
     points: np.ndarray  # [N, 3] its structure in its camera frame (nan = unknown), refined
-    refined: np.ndarray  # [N] bool: points that the adjustment moved
     n_points: int  # points adjusted
     n_outliers: int  # observations dropped as outliers
     error_px: float  # median reprojection error after the adjustment
@@ -92,15 +91,13 @@ class KeyframeWindow:
         self._ids, self._positions = unique[kept_tracks], result.points
         newest = kfs[-1]
         refined_points = points.copy()
-        refined = np.zeros(len(points), bool)
         in_newest = cam_u == len(kfs) - 1
         good = in_newest & ~outlier
         X_cam = transform_points(result.cam_T_world[-1], result.points[pt_kept[good]])
         refined_points[slot_u[good]] = X_cam
-        refined[slot_u[good]] = True
         refined_points[slot_u[in_newest & outlier]] = np.nan
         errors = result.errors_px[np.isfinite(result.errors_px)]
-        return WindowUpdate(newest.odom_T_cam.copy(), refined_points, refined, len(kept_tracks),
+        return WindowUpdate(newest.odom_T_cam.copy(), refined_points, len(kept_tracks),
                             int(outlier.sum()), float(np.median(errors)) if len(errors) else float("nan"))
 
     def _initial_positions(self, unique: np.ndarray, track_ids: np.ndarray, points: np.ndarray,
