@@ -17,6 +17,10 @@ class DatasetError(GigaError):
     """A dataset folder or file is missing or malformed."""
 
 
+class OutputError(GigaError):
+    """The run folder cannot be written (a full disk, a read-only folder) after the run."""
+
+
 class ComponentUnavailable(GigaError):
     """A component cannot run on this machine (missing weights, package or CUDA).
 

@@ -1,7 +1,9 @@
 """Writing a run folder: trajectories, metrics, plot, map. Called once, whatever the outcome.
 
-``status`` in metrics.json is ``failed`` when an error stopped the run, ``degraded`` when no frame
-was processed or more than ``eval.max_lost_fraction`` of them were lost, else ``completed``.
+``status`` in metrics.json is ``running`` from the run's start (``claim_run_dir``) to here, then
+``interrupted`` (Ctrl-C, SIGTERM), ``failed`` when an error stopped the run, ``degraded`` when no
+frame was processed or more than ``eval.max_lost_fraction`` of them were lost, else ``completed``;
+a run killed outright stays ``running`` until ``giga-eval`` finds its process gone (``interrupted``).
 
 Trajectory metrics and the plot come from ``giga.eval.run_folder.evaluate_run``, the same code that
 ``giga-eval RUN_DIR`` runs later, so a live run and a re-evaluation cannot disagree.
@@ -15,6 +17,7 @@ import sys
 from pathlib import Path
 
 from giga import __version__
+from giga.atomic import replacing
 from giga.errors import ConfigError
 from giga.eval.run_folder import METRICS, evaluate_run, write_json, write_trajectories
 from giga.eval.trajectory import empty_metrics
@@ -69,6 +72,7 @@ def _run_metrics(result, dataset, components, fallbacks, max_lost: float) -> dic
         "n_loops": len(result.loops),
         **counts,
         "skipped_frames": len(dataset.skipped_frames),
+        "callback_errors": list(result.callback_errors),
         "wall_s": round(result.wall_s, 3),
         "fps": round(n / result.wall_s, 3) if result.wall_s > 0 else None,
         "peak_rss_mb": round(peak_rss_mb(), 1),
@@ -99,8 +103,10 @@ def frame_counts(records) -> dict[str, int]:
 
 
 def run_status(result, counts: dict[str, int], max_lost: float = MAX_LOST_FRACTION) -> str:
-    """``failed`` (an error stopped the run), ``degraded`` (no frame processed, or more than
-    ``max_lost`` of the frames lost) or ``completed``."""
+    """``interrupted`` (Ctrl-C, SIGTERM), ``failed`` (an error stopped the run), ``degraded`` (no frame
+    processed, or more than ``max_lost`` of the frames lost) or ``completed``."""
+    if result.interrupted:
+        return "interrupted"
     if not result.completed:
         return "failed"
     n = len(result.frames)
@@ -118,6 +124,13 @@ def max_lost_fraction(cfg) -> float:
     return float(value)
 
 
+def _failed(step: str) -> None:
+    """One line for a failed output step (a full disk must not print five tracebacks); the traceback at debug level."""
+    exc = sys.exc_info()[1]
+    log.error("%s failed: %s: %s (the other outputs are written)", step, type(exc).__name__, exc)
+    log.debug("%s failed", step, exc_info=True)
+
+
 def _write_trajectories(run_dir: Path, result, metrics: dict) -> None:
     """The trajectory files, rotations projected onto SO(3) first: a pose that drifted off SO(3)
     (or a backend's Sim(3) scale) is written as the nearest rotation rather than refused by the
@@ -126,7 +139,7 @@ def _write_trajectories(run_dir: Path, result, metrics: dict) -> None:
         write_trajectories(run_dir, result.timestamps(), project_to_se3(result.poses()), result.keyframe_mask(),
                            result.gt_poses())
     except Exception as exc:  # the metrics written so far stay
-        log.exception("writing the trajectories failed")
+        _failed("writing the trajectories")
         metrics["trajectory_note"] = f"writing the trajectories failed: {type(exc).__name__}: {exc}"
         write_json(run_dir / METRICS, metrics)
 
@@ -137,7 +150,7 @@ def _evaluate(run_dir: Path, alignment: str, metrics: dict) -> dict:
     try:
         return evaluate_run(run_dir, alignment=alignment)
     except Exception as exc:
-        log.exception("evaluating the trajectory failed")
+        _failed("evaluating the trajectory")
         note = f"trajectory evaluation failed: {type(exc).__name__}: {exc}"
         metrics = {**metrics, **empty_metrics(alignment, metrics["n_frames"], note)}
         write_json(run_dir / METRICS, metrics)
@@ -150,7 +163,7 @@ def _image_metrics(result, components, cfg, renders_dir: Path) -> dict:
                               result.heldout_views(), render_width=cfg.eval.render_width,
                               use_lpips=cfg.eval.lpips, save_dir=renders_dir)
     except Exception as exc:  # evaluation must not lose the trajectory
-        log.exception("image evaluation failed")
+        _failed("the image evaluation")
         return {"psnr": None, "ssim": None, "lpips": None, "image_metrics_note": f"failed: {exc}"}
 
 
@@ -160,16 +173,17 @@ def _loop_pictures(folder: Path, result, components) -> None:
     try:
         write_loop_pictures(folder, result.keyframes, result.loops, getattr(components.loop, "loop_matches", None))
     except Exception:  # a picture must not lose the run's outputs
-        log.exception("writing the loop pictures failed")
+        _failed("writing the loop pictures")
 
 
 def _save_map(map_, run_dir: Path) -> str | None:
     path = run_dir / "map.ply"
     try:
-        map_.save(str(path))
+        with replacing(path) as tmp:
+            map_.save(str(tmp))
     except NotImplementedError:
         return None
     except Exception:
-        log.exception("saving the map failed")
+        _failed("saving the map")
         return None
     return path.name

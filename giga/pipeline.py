@@ -76,6 +76,7 @@ class FrameRecord:
     gt_pose: np.ndarray | None
     tracking_lost: bool
     diagnostics: dict
+    source: str = ""  # the image file it came from
 
 
 @dataclass
@@ -92,6 +93,7 @@ class RunResult:
     error: str | None = None  # set when the run stopped early
     error_traceback: str | None = None
     interrupted: bool = False
+    callback_errors: list[str] = field(default_factory=list)  # callbacks switched off by their own error
 
     def posed_keyframe(self, i: int) -> Keyframe:
         """Keyframe ``i`` with its current (optimised) pose."""
@@ -201,6 +203,7 @@ class Pipeline:
             gt_pose=frame.gt_pose,
             tracking_lost=track.tracking_lost,
             diagnostics=dict(track.diagnostics),
+            source=frame.source,
         )
         result.frames.append(record)
         if not track.tracking_lost:
@@ -229,6 +232,7 @@ class Pipeline:
             ref_T_cam = inverse(result.keyframe_poses[record.keyframe_id]) @ pose
             result.frames[i] = replace(record, ref_T_cam=ref_T_cam, diagnostics={**record.diagnostics,
                                                                                   "bridged": True})
+        self._emit("on_frames_revised", result, result.frames[start + 1:end])
 
     def _predicted(self, track: TrackResult, problem: str, frame: Frame, result: RunResult) -> TrackResult:
         """The tracker's answer with its unusable pose replaced by a prediction, flagged lost.
@@ -354,5 +358,14 @@ class Pipeline:
         return [result.posed_keyframe(i) for i in sorted(picked) + recent]
 
     def _emit(self, event: str, *args) -> None:
-        for callback in self.callbacks:
-            getattr(callback, event)(*args)
+        """Call ``event`` on every callback. A callback that raises is switched off, with one line in the
+        log and in ``result.callback_errors``: watching a run (a full disk under frames.jsonl, a
+        logger's lost connection) must never stop it, nor the other callbacks."""
+        for callback in list(self.callbacks):
+            try:
+                getattr(callback, event)(*args)
+            except Exception as exc:
+                self.callbacks.remove(callback)
+                message = f"{type(callback).__name__}.{event} failed ({type(exc).__name__}: {exc}); switched off"
+                log.error("%s", message)
+                args[0].callback_errors.append(message)

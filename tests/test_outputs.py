@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hydra import compose, initialize_config_module
 
-from giga.callbacks.frame_log import FrameLogCallback
+from giga.callbacks.journal import JournalCallback
 from giga.data.synthetic import SyntheticStreet
 from giga.eval.trajectory_io import read_trajectory
 from giga.geometry import make_pose
@@ -55,7 +55,7 @@ class FaultyTracker(GroundTruthTracker):
 def run_folder(tmp_path, tracker, dataset, cfg, frames=None):
     """Run ``frames`` (default: the dataset's) through the pipeline and write the run folder."""
     components = Components(tracker=tracker)
-    result = Pipeline(components, [FrameLogCallback(tmp_path / "frames.jsonl")]).run(
+    result = Pipeline(components, [JournalCallback(tmp_path)]).run(
         dataset if frames is None else frames)
     metrics = write_run(tmp_path, result, dataset, components, [], cfg)
     return result, metrics
@@ -74,11 +74,15 @@ def test_unusable_pose_is_predicted_and_every_frame_written(tmp_path, street, cf
     assert metrics["n_frames"] == N and metrics["n_predicted"] == 1 and metrics["n_lost"] == 1
     stamps, poses = read_trajectory(tmp_path / "trajectory.txt", "tum")
     assert len(stamps) == N and np.all(np.isfinite(poses))
-    lines = [json.loads(line) for line in (tmp_path / "frames.jsonl").read_text().splitlines()]
-    assert len(lines) == N
+    written = [json.loads(line) for line in (tmp_path / "frames.jsonl").read_text().splitlines()]
+    revised = [line for line in written if line.get("revised")]
+    assert len(written) == N + 1 and [line["index"] for line in revised] == [5]  # re-placed once 6 tracked
+    assert revised[0]["bridged"]
+    lines = {line["index"]: line for line in written}  # the last line of a frame holds
+    assert sorted(lines) == list(range(N))
     assert lines[5]["tracking_lost"] and lines[5]["predicted"] and "pose from tracker" in lines[5]["reason"]
     assert not lines[5]["keyframe"]
-    assert not any(line.get("predicted") for i, line in enumerate(lines) if i != 5)
+    assert not any(line.get("predicted") for i, line in lines.items() if i != 5)
     assert metrics["ate_rmse_m"] is not None and metrics["ate_rmse_m"] < 0.05  # 1 m a frame, predicted well
 
 

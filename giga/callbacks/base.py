@@ -1,6 +1,7 @@
 """Callbacks: what watches a run (progress, logs, experiment trackers) without steering it.
 
-They receive the live ``RunResult`` and the newest record; they must not modify either.
+They receive the live ``RunResult`` and the newest record; they must not modify either. Every event
+gets the ``RunResult`` first. A callback that raises is switched off for the rest of the run.
 """
 
 from __future__ import annotations
@@ -12,6 +13,9 @@ class Callback:
     def on_run_start(self, result) -> None: ...
 
     def on_frame(self, result, record) -> None: ...
+
+    def on_frames_revised(self, result, records) -> None:
+        """Earlier ``records`` replaced (lost frames re-placed once tracking returned)."""
 
     def on_keyframe(self, result, keyframe) -> None: ...
 

@@ -5,12 +5,15 @@ command line, so plugin options are selectable and listed in Hydra's own error m
 
 Exit codes: 0 completed, 1 failed (an error stopped the run; its outputs are written), 2 bad input
 (config or dataset, before any frame), 3 degraded (no frame processed, or most frames lost), 130
-interrupted. A degraded job of a sweep (``-m``) does not stop the sweep: its metrics.json says so.
+interrupted (Ctrl-C), 143 terminated (SIGTERM, as ``docker stop``, SLURM and Kubernetes send it:
+handled as Ctrl-C, so the outputs are written). A degraded job of a sweep (``-m``) does not stop
+the sweep: its metrics.json says so.
 """
 
 from __future__ import annotations
 
 import logging
+import signal
 import sys
 from pathlib import Path
 
@@ -18,8 +21,17 @@ from omegaconf import DictConfig
 
 log = logging.getLogger("giga")
 
-EXIT_CODES = {"completed": 0, "failed": 1, "bad_input": 2, "degraded": 3}
-EXIT_INTERRUPTED = 130  # Ctrl-C, as a shell reports SIGINT
+EXIT_CODES = {"completed": 0, "failed": 1, "bad_input": 2, "degraded": 3, "interrupted": 130}
+EXIT_INTERRUPTED = EXIT_CODES["interrupted"]  # Ctrl-C, as a shell reports SIGINT
+EXIT_TERMINATED = 143  # SIGTERM, as a shell reports it
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the main thread is, so that the run stops as it does on Ctrl-C."""
+
+
+def _terminate(signum, frame) -> None:
+    raise Terminated("SIGTERM")
 
 
 def exit_code(status: str) -> int:
@@ -33,8 +45,9 @@ def run(cfg: DictConfig) -> dict:
     from hydra.types import RunMode
 
     from giga.build import build_components, check_config, check_requirements, instantiate
-    from giga.callbacks.frame_log import FrameLogCallback
+    from giga.callbacks.journal import JournalCallback
     from giga.callbacks.progress import ProgressCallback
+    from giga.eval.run_folder import claim_run_dir
     from giga.outputs import max_lost_fraction, write_run
     from giga.pipeline import Pipeline
 
@@ -45,11 +58,14 @@ def run(cfg: DictConfig) -> dict:
     max_lost_fraction(cfg)  # a bad value fails now, not after the run
     dataset = instantiate(cfg.data, "data")
     components, fallbacks = build_components(cfg, choices, _recompose(hydra_cfg), dataset)
-    callbacks = []
+    callbacks, claim = [], None
+    previous_sigterm = signal.signal(signal.SIGTERM, _terminate)
     try:
         check_requirements(dataset, components, choices)
+        claim = claim_run_dir(run_dir)
         _seed(cfg.seed)
-        callbacks = [ProgressCallback(len(dataset), cfg.output.progress), FrameLogCallback(run_dir / "frames.jsonl")]
+        callbacks = [ProgressCallback(len(dataset), cfg.output.progress),
+                     JournalCallback(run_dir, _intrinsics(dataset))]
         if cfg.get("logger"):
             callbacks.append(instantiate(cfg.logger, "logger", dir=str(run_dir)))
         pipeline = Pipeline(components, callbacks, cfg.mapping.window_recent, cfg.mapping.window_random, cfg.seed,
@@ -58,22 +74,29 @@ def run(cfg: DictConfig) -> dict:
         for f in fallbacks:
             log.warning("FALLBACK %s=%s -> %s=%s: %s", f.group, f.requested, f.group, f.used, f.reason)
         result = pipeline.run(dataset)
-        metrics = write_run(run_dir, result, dataset, components, fallbacks, cfg)
-        for cb in callbacks:
-            cb.on_metrics(metrics)
+        metrics = _write_outputs(run_dir, result, dataset, components, fallbacks, cfg, write_run)
+        for cb in pipeline.callbacks:  # those still on: one that failed during the run was switched off
+            _quietly(cb.on_metrics, metrics)
     finally:
         for cb in callbacks:
-            cb.close()
+            _quietly(cb.close)
         components.close()
         if hasattr(dataset, "close"):
             dataset.close()
-    code = EXIT_INTERRUPTED if result.interrupted else exit_code(metrics["status"])
+        if claim is not None:
+            claim.release()
+        signal.signal(signal.SIGTERM, previous_sigterm)
+    code = exit_code(metrics["status"])
+    if result.interrupted and result.error.startswith(Terminated.__name__):
+        code = EXIT_TERMINATED
     if metrics["status"] == "degraded" and hydra_cfg.mode == RunMode.MULTIRUN:
         code = 0  # one degraded job must not end the sweep's other jobs: its metrics.json says degraded
     _summary(metrics, run_dir, code)
+    if code == EXIT_INTERRUPTED:
+        raise KeyboardInterrupt  # as Ctrl-C ends any program (a sweep stops too)
     if result.interrupted:
-        raise KeyboardInterrupt
-    if not result.completed:
+        log.error("the run was interrupted (%s); what was computed is in %s", result.error, run_dir)
+    elif not result.completed:
         log.error("the run failed (%s); what was computed is in %s", result.error, run_dir)
         log.debug(result.error_traceback)
     elif metrics["status"] == "degraded":
@@ -82,6 +105,36 @@ def run(cfg: DictConfig) -> dict:
     if code:
         sys.exit(code)
     return metrics
+
+
+def _intrinsics(dataset):
+    """The dataset's camera, or None where it has none before its first frame."""
+    try:
+        return dataset.intrinsics
+    except Exception:  # noqa: BLE001 - the journal then writes the first keyframe's camera
+        return None
+
+
+def _write_outputs(run_dir: Path, result, dataset, components, fallbacks, cfg, write_run) -> dict:
+    """``write_run``; a folder that cannot be written (full disk, read-only) ends the run with one
+    sentence instead of a traceback, pointing at what is already on disk."""
+    try:
+        return write_run(run_dir, result, dataset, components, fallbacks, cfg)
+    except OSError as e:
+        from giga.errors import OutputError
+
+        raise OutputError(f"cannot write the outputs to {run_dir} ({e.strerror or e}): free space or give a "
+                          f"writable hydra.run.dir; the poses of the {len(result.frames)} frames processed are "
+                          "in its frames.jsonl as far as it could be written") from None
+
+
+def _quietly(call, *args) -> None:
+    """A callback's last call; its failure must not hide the run's outcome."""
+    try:
+        call(*args)
+    except Exception as exc:
+        log.error("%s failed while the run was ending: %s: %s", getattr(call, "__qualname__", call),
+                  type(exc).__name__, exc)
 
 
 def _recompose(hydra_cfg):
@@ -141,6 +194,11 @@ def _summary(metrics: dict, run_dir: Path, code: int) -> None:
     ]
     for group, f in metrics.get("fallbacks", {}).items():
         lines.append(f"  fallback: {group}={f['requested']} -> {f['used']} ({f['reason']})")
+    for key in ("trajectory_note", "eval_note", "image_metrics_note"):
+        if metrics.get(key):
+            lines.append(f"  {key}: {metrics[key]}")
+    for message in metrics.get("callback_errors", []):
+        lines.append(f"  callback switched off: {message}")
     if metrics.get("skipped_frames"):
         lines.append(f"  skipped {metrics['skipped_frames']} unreadable frames (listed in metrics.json)")
     lines.append(f"  outputs: {run_dir}")
@@ -148,14 +206,14 @@ def _summary(metrics: dict, run_dir: Path, code: int) -> None:
 
 
 def _app(cfg: DictConfig) -> None:
-    from giga.errors import GigaError
+    from giga.errors import GigaError, OutputError
 
     try:
         run(cfg)
     except GigaError as exc:
         log.error("%s", exc)
         print(f"giga: error: {exc}", file=sys.stderr, flush=True)
-        sys.exit(exit_code("bad_input"))
+        sys.exit(exit_code("failed" if isinstance(exc, OutputError) else "bad_input"))
 
 
 def main() -> None:
@@ -164,7 +222,33 @@ def main() -> None:
     from giga.plugins.search_path import register_search_path
 
     register_search_path()
+    problem = _run_dir_problem(sys.argv[1:])
+    if problem:  # before Hydra, which would write its config and log into the folder (or fail with a traceback)
+        print(f"giga: error: {problem}", file=sys.stderr, flush=True)
+        sys.exit(exit_code("bad_input"))
     hydra.main(version_base="1.3", config_path=None, config_name="giga")(_app)()
+
+
+def _run_dir_problem(args: list[str]) -> str | None:
+    """Why the run folder given on the command line cannot take this run, or None: ``hydra.run.dir``
+    (or ``hydra.sweep.dir``, up to any interpolation) cannot be created, or a literal ``hydra.run.dir``
+    is held by a live run or holds an earlier one (``claim_run_dir`` checks again once it is known)."""
+    from giga.eval.run_folder import run_dir_problem
+
+    for arg in args:
+        key, _, value = arg.partition("=")
+        key = key.lstrip("+")
+        if key not in ("hydra.run.dir", "hydra.sweep.dir") or not value:
+            continue
+        literal = value.split("${", 1)[0]
+        folder = Path(literal) if literal.endswith("/") or literal == value else Path(literal).parent
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            return f"{key}={value}: cannot create {folder} ({e.strerror or e}): give a writable folder"
+        if key == "hydra.run.dir" and literal == value and "-m" not in args and "--multirun" not in args:
+            return run_dir_problem(folder)
+    return None
 
 
 if __name__ == "__main__":

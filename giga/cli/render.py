@@ -9,12 +9,12 @@ the run's ``trajectory.txt`` (every frame, TUM), its ``keyframes.txt`` with ``--
 KITTI/TUM file with ``--trajectory``. ``--interpolate N`` renders N views evenly spaced along the
 poses instead (rotations by SLERP, positions linearly, uniform in pose index).
 
-Intrinsics: a run folder does not store them, so they come from the run's saved Hydra config
-(``RUN_DIR/.hydra/config.yaml``): its ``data`` node is built again and asked for its intrinsics,
-which are exactly those the run used (with ``depth.use_predicted_intrinsics`` a run used UniDepth's
-estimate: pass the camera explicitly then). The dataset must still be where the run found it;
-otherwise give all six of ``--fx --fy --cx --cy --image-width --image-height``. ``--width`` scales
-the camera to that many pixels wide (height in proportion; default: the camera's own size).
+Intrinsics: the run writes the camera it uses to ``RUN_DIR/intrinsics.json`` at its start, and
+they are read from there (plain JSON, six numbers, each checked). Nothing in a run folder is ever
+executed: its saved Hydra config is never read, so a folder from someone else cannot run code. A
+folder without ``intrinsics.json`` (written by an older giga) needs all six of ``--fx --fy --cx --cy
+--image-width --image-height``, which also override the file when given. ``--width`` scales the
+camera to that many pixels wide (height in proportion; default: the camera's own size).
 
 Writes ``frame_00000.png``, ... and, when OpenCV can encode it, ``video.mp4`` into ``--out``
 (default ``RUN_DIR/novel_views``). User errors: one line on stderr, exit status 2.
@@ -43,7 +43,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="giga-render", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("run_dir", help="a run folder written by giga (map.ply, trajectory.txt, .hydra/)")
+    p.add_argument("run_dir", help="a run folder written by giga (map.ply, trajectory.txt, intrinsics.json)")
     p.add_argument("--map", help="the 3DGS PLY to render (default RUN_DIR/map.ply)")
     poses = p.add_mutually_exclusive_group()
     poses.add_argument("--keyframes", action="store_true", help="render the keyframes only (RUN_DIR/keyframes.txt)")
@@ -121,31 +121,9 @@ def _intrinsics(args: argparse.Namespace, run_dir: Path) -> Intrinsics:
             return Intrinsics(args.fx, args.fy, args.cx, args.cy, args.image_width, args.image_height)
         except ValueError as e:
             raise ConfigError(f"bad camera flags: {e}") from None
-    return _run_intrinsics(run_dir)
+    from giga.eval.run_camera import read_intrinsics
 
-
-def _run_intrinsics(run_dir: Path) -> Intrinsics:
-    """The intrinsics of the run's dataset, rebuilt from its saved config."""
-    from omegaconf import OmegaConf
-
-    from giga.build import instantiate
-
-    path = run_dir / ".hydra" / "config.yaml"
-    fix = "or pass the camera with --fx --fy --cx --cy --image-width --image-height"
-    if not path.is_file():
-        raise ConfigError(f"{path} not found, so the run's camera is unknown: {fix}")
-    cfg = OmegaConf.load(path)
-    if "data" not in cfg:
-        raise ConfigError(f"{path} has no data node, so the run's camera is unknown: {fix}")
-    try:
-        dataset = instantiate(cfg.data, "data")
-    except GigaError as e:
-        raise ConfigError(f"cannot rebuild the run's dataset from {path} ({e}): {fix}") from None
-    try:
-        return dataset.intrinsics
-    finally:
-        if hasattr(dataset, "close"):
-            dataset.close()
+    return read_intrinsics(run_dir)
 
 
 def _render_camera(K: Intrinsics, width: int | None) -> Intrinsics:

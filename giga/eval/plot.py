@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from giga.atomic import replacing
+
 
 def plot_trajectory(
     path: str | Path,
@@ -39,4 +41,5 @@ def plot_trajectory(
     ax.legend(loc="best")
     if title:
         ax.set_title(title)
-    fig.savefig(path, bbox_inches="tight")
+    with replacing(path) as tmp:
+        fig.savefig(tmp, bbox_inches="tight")

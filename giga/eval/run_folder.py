@@ -1,20 +1,29 @@
-"""The trajectory files of a run folder, written by the live run and read back for re-evaluation.
+"""A run folder: its claim by one run, its trajectory files, and their re-evaluation.
 
 A run folder holds ``trajectory.txt`` (TUM, every processed frame), ``trajectory_kitti.txt`` (the
 same poses, KITTI), ``keyframes.txt`` (TUM, keyframes only), ``groundtruth.txt`` (TUM, the same
-timestamps, when the dataset has ground truth), ``trajectory.png`` and ``metrics.json``.
+timestamps, when the dataset has ground truth), ``trajectory.png`` and ``metrics.json``, besides
+the journal written as the run goes (``giga.eval.journal``).
+
+A run claims its folder before any frame (``claim_run_dir``): an exclusive lock that the operating
+system releases when the process ends however it ends, so a second run on the same folder is
+refused while the first lives, and a folder that already holds a run is never written over.
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from giga.errors import DatasetError
+from giga.atomic import replacing
+from giga.errors import ConfigError, DatasetError
+from giga.eval.journal import FRAMES, read_journal
 from giga.eval.plot import plot_trajectory
 from giga.eval.trajectory import AlignmentError, align_trajectory, empty_metrics, evaluate_trajectory
 from giga.eval.trajectory_io import read_trajectory, write_kitti, write_tum
@@ -25,6 +34,7 @@ KEYFRAMES = "keyframes.txt"
 GROUNDTRUTH = "groundtruth.txt"
 PLOT = "trajectory.png"
 METRICS = "metrics.json"
+LOCK = ".giga.lock"
 STAMP_TOLERANCE_S = 1e-6  # timestamps closer than this are the same frame
 
 
@@ -63,11 +73,104 @@ def _frame_indices(stamps: np.ndarray, query: np.ndarray, path: Path) -> np.ndar
     return order[nearest]
 
 
-def read_run(run_dir: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
-    """(timestamps [N], est [N, 4, 4], gt [N, 4, 4] or None, keyframe_mask [N] bool) of a run folder."""
+class RunClaim:
+    """The lock a run holds on its folder for as long as it lives."""
+
+    def __init__(self, fd: int):
+        self._fd: int | None = fd
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # closing the descriptor drops the lock
+            self._fd = None
+
+
+def claim_run_dir(run_dir: str | Path) -> RunClaim:
+    """Lock ``run_dir`` for this run and mark it ``running`` in metrics.json.
+
+    Refused, with one sentence, when another live run holds the folder or when it already holds a
+    run's outputs (a completed run must not be mixed with a new one, nor a crashed rerun leave an
+    old ``completed`` behind). Hydra's own ``.hydra/`` and log are not outputs.
+    """
     run_dir = Path(run_dir)
-    if not (run_dir / TRAJECTORY).is_file():
-        raise DatasetError(f"{run_dir} is not a run folder: {TRAJECTORY} is missing")
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        fd = os.open(run_dir / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as e:
+        raise ConfigError(f"cannot write the run folder {run_dir} ({e.strerror or e}): "
+                          "give a writable hydra.run.dir") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise ConfigError(_IN_USE.format(run_dir=run_dir)) from None
+    problem = _earlier_run(run_dir)
+    if problem:
+        os.close(fd)
+        raise ConfigError(problem)
+    os.ftruncate(fd, 0)
+    os.write(fd, f"{os.getpid()}\n".encode())
+    write_json(run_dir / METRICS, {"status": "running", "pid": os.getpid(),
+                                   "started": datetime.now(timezone.utc).isoformat(timespec="seconds")})
+    return RunClaim(fd)
+
+
+_IN_USE = "{run_dir} is in use by another giga run: wait for it to end or give another hydra.run.dir"
+
+
+def run_dir_problem(run_dir: str | Path) -> str | None:
+    """Why a new run must not start in ``run_dir`` (another run holds it, or it holds a run's outputs), or None."""
+    run_dir = Path(run_dir)
+    return _IN_USE.format(run_dir=run_dir) if is_running(run_dir) else _earlier_run(run_dir)
+
+
+def _earlier_run(run_dir: Path) -> str | None:
+    earlier = [name for name in (METRICS, FRAMES, TRAJECTORY) if (run_dir / name).exists()]
+    if earlier:
+        return (f"{run_dir} already holds a run ({', '.join(earlier)}): give another hydra.run.dir, "
+                "or delete the folder to run there again")
+    return None
+
+
+def is_running(run_dir: str | Path) -> bool:
+    """Is a live run holding ``run_dir``?"""
+    path = Path(run_dir) / LOCK
+    if not path.is_file():
+        return False
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        return False
+    except BlockingIOError:
+        return True
+    finally:
+        os.close(fd)
+
+
+def _recover_trajectories(run_dir: Path) -> bool:
+    """Write the trajectory files of a run that ended before writing them, from its journal.
+
+    False (nothing written) when the journal holds no posed frame or the run is still going: the
+    live run writes its own files at its end.
+    """
+    journal = read_journal(run_dir)
+    if journal is None or is_running(run_dir):
+        return False
+    write_trajectories(run_dir, journal.timestamps, journal.poses, journal.keyframe_mask, journal.gt)
+    return True
+
+
+def read_run(run_dir: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
+    """(timestamps [N], est [N, 4, 4], gt [N, 4, 4] or None, keyframe_mask [N] bool) of a run folder.
+
+    A run that ended before writing its trajectory files (killed, out of memory) gets them from its
+    journal first.
+    """
+    run_dir = Path(run_dir)
+    if not (run_dir / TRAJECTORY).is_file() and not _recover_trajectories(run_dir):
+        if is_running(run_dir):
+            raise DatasetError(f"{run_dir} is a run still in progress: evaluate it once it has ended")
+        raise DatasetError(f"{run_dir} is not a run folder: {TRAJECTORY} is missing and {FRAMES} holds no pose")
     stamps, est = read_trajectory(run_dir / TRAJECTORY, "tum")
     mask = np.zeros(len(stamps), dtype=bool)
     if (run_dir / KEYFRAMES).is_file():
@@ -84,10 +187,8 @@ def read_run(run_dir: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | 
 def write_json(path: str | Path, values: dict[str, Any]) -> None:
     """Write ``values`` as JSON through a temporary file and ``os.replace``, so that a run killed
     mid-write leaves the previous file whole rather than half of the new one."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(values, indent=2) + "\n")
-    os.replace(tmp, path)
+    with replacing(path) as tmp:
+        tmp.write_text(json.dumps(values, indent=2) + "\n")
 
 
 def _merge_metrics(path: Path, values: dict[str, Any]) -> dict[str, Any]:
@@ -101,6 +202,13 @@ def _merge_metrics(path: Path, values: dict[str, Any]) -> dict[str, Any]:
     merged.update(values)
     write_json(path, merged)
     return merged
+
+
+def _status(run_dir: Path) -> str | None:
+    try:
+        return json.loads((run_dir / METRICS).read_text()).get("status")
+    except (OSError, ValueError, AttributeError):
+        return None
 
 
 def evaluate_run(run_dir: str | Path, alignment: str = "sim3") -> dict[str, Any]:
@@ -117,6 +225,9 @@ def evaluate_run(run_dir: str | Path, alignment: str = "sim3") -> dict[str, Any]
             shown = align_trajectory(est, gt, alignment)
         except AlignmentError:
             shown = est
+    if _status(run_dir) == "running":  # its process is gone (read_run refuses live runs): it never finished
+        metrics.update(status="interrupted", n_frames=len(est), n_keyframes=int(mask.sum()),
+                       error="the run ended before writing its outputs (killed?); its trajectory is the journal's")
     title = run_dir.name if metrics["ate_rmse_m"] is None else f"{run_dir.name}: ATE {metrics['ate_rmse_m']:.3f} m"
     xyz = shown[:, :3, 3]
     plot_trajectory(run_dir / PLOT, xyz, None if gt is None else gt[:, :3, 3], xyz[mask], title=title)

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from giga.atomic import replacing
 from giga.errors import DatasetError
 
 FORMATS = ("kitti", "tum")
@@ -91,10 +92,12 @@ def write_tum(path: str | Path, timestamps: np.ndarray, poses: np.ndarray) -> No
         raise ValueError(f"{len(timestamps)} timestamps for {len(poses)} poses")
     quats = Rotation.from_matrix(_rotations(poses)).as_quat()  # x, y, z, w
     table = np.column_stack([timestamps, poses[:, :3, 3], quats])
-    np.savetxt(path, table, fmt="%.9f", header="timestamp tx ty tz qx qy qz qw")
+    with replacing(path) as tmp:
+        np.savetxt(tmp, table, fmt="%.9f", header="timestamp tx ty tz qx qy qz qw")
 
 
 def write_kitti(path: str | Path, poses: np.ndarray) -> None:
     """Write poses [N, 4, 4] as a KITTI file: the top 3x4 block, row-major, one pose a line."""
     poses = np.asarray(poses, dtype=np.float64)
-    np.savetxt(path, poses[:, :3, :].reshape(len(poses), 12), fmt="%.9e")
+    with replacing(path) as tmp:
+        np.savetxt(tmp, poses[:, :3, :].reshape(len(poses), 12), fmt="%.9e")
