@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 import resource
 import sys
+import time
 from pathlib import Path
 
 from giga import __version__
@@ -49,7 +50,9 @@ def write_run(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dic
     if n:
         _write_trajectories(run_dir, result, metrics)
     if cfg.eval.image_metrics:
+        start = time.perf_counter()
         metrics.update(_image_metrics(result, components, cfg, run_dir / "renders"))
+        metrics["stage_s"]["image_evaluation"] = round(time.perf_counter() - start, 3)
     if result.loops:
         _loop_pictures(run_dir / "loops", result, components)
     if components.map is not None and cfg.output.save_map and n:
@@ -74,6 +77,7 @@ def _run_metrics(result, dataset, components, fallbacks, max_lost: float) -> dic
         "skipped_frames": len(dataset.skipped_frames),
         "callback_errors": list(result.callback_errors),
         "wall_s": round(result.wall_s, 3),
+        "stage_s": {stage: round(seconds, 3) for stage, seconds in result.stage_s.items()},
         "fps": round(n / result.wall_s, 3) if result.wall_s > 0 else None,
         "peak_rss_mb": round(peak_rss_mb(), 1),
         "components": components.describe(),

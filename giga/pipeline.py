@@ -19,11 +19,12 @@ returns what was computed, for the caller to write out.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import random
 import time
 import traceback
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -94,6 +95,7 @@ class RunResult:
     error_traceback: str | None = None
     interrupted: bool = False
     callback_errors: list[str] = field(default_factory=list)  # callbacks switched off by their own error
+    stage_s: dict[str, float] = field(default_factory=dict)  # seconds spent in each stage (depth, tracking, ...)
 
     def posed_keyframe(self, i: int) -> Keyframe:
         """Keyframe ``i`` with its current (optimised) pose."""
@@ -159,7 +161,9 @@ class Pipeline:
             for frame in frames:
                 self._step(frame, result)
             if self.c.loop is not None:  # loops still being verified in the background
-                self._loops(self.c.loop.drain(), result)
+                with _timed(result, "loop"):
+                    drained = self.c.loop.drain()
+                self._loops(drained, result)
                 self._optimize(result)
             self._refine(result)
         except BaseException as exc:  # keep what was computed; the caller writes it out
@@ -174,9 +178,11 @@ class Pipeline:
 
     # -- one frame -------------------------------------------------------------------------
     def _step(self, frame: Frame, result: RunResult) -> None:
-        depth = self.c.depth.predict(frame) if self.c.depth is not None else None
+        with _timed(result, "depth"):
+            depth = self.c.depth.predict(frame) if self.c.depth is not None else None
         context = self._context(result)
-        track = self.c.tracker.track(frame, depth, context)
+        with _timed(result, "tracking"):
+            track = self.c.tracker.track(frame, depth, context)
         problem = pose_problem(track.pose)
         if problem is None:
             # Within tolerance but not exactly rigid: stored as the nearest SE(3) pose, because the
@@ -305,20 +311,26 @@ class Pipeline:
     def _keyframe(self, kf: Keyframe, result: RunResult) -> None:
         self._emit("on_keyframe", result, kf)
         if self.c.map is not None:
-            self.c.map.insert(kf)
+            with _timed(result, "mapping"):
+                self.c.map.insert(kf)
         if self.c.backend is not None:
             self.c.backend.add_keyframe(kf)
         if self.c.loop is not None:
-            self._loops(self.c.loop.add_keyframe(kf), result)
+            with _timed(result, "loop"):
+                candidates = self.c.loop.add_keyframe(kf)
+            self._loops(candidates, result)
         self._optimize(result)
         if self.c.map is not None and self.c.renderer is not None:
-            losses = self.c.map.optimize(self._window(result), self.c.renderer)
+            with _timed(result, "mapping"):
+                losses = self.c.map.optimize(self._window(result), self.c.renderer)
             result.map_stats.append({"keyframe": kf.id, **(losses or {}), **self.c.map.stats()})
 
     def _refine(self, result: RunResult) -> None:
         if self.c.map is None or self.c.renderer is None or not result.keyframes:
             return
-        figures = self.c.map.refine([result.posed_keyframe(i) for i in range(len(result.keyframes))], self.c.renderer)
+        with _timed(result, "refine"):
+            figures = self.c.map.refine([result.posed_keyframe(i) for i in range(len(result.keyframes))],
+                                        self.c.renderer)
         if figures:  # the last mapping step's figures stay; the refinement's come beside them
             last = result.map_stats[-1] if result.map_stats else {"keyframe": len(result.keyframes) - 1}
             result.map_stats.append({**last, **self.c.map.stats(), **{f"refine_{k}": v for k, v in figures.items()}})
@@ -332,7 +344,8 @@ class Pipeline:
 
     def _optimize(self, result: RunResult) -> None:
         if self.c.backend is not None:
-            updates = self.c.backend.optimize()
+            with _timed(result, "backend"):
+                updates = self.c.backend.optimize()
             if updates is not None and len(updates):
                 self._apply(updates, result)
 
@@ -369,3 +382,13 @@ class Pipeline:
                 message = f"{type(callback).__name__}.{event} failed ({type(exc).__name__}: {exc}); switched off"
                 log.error("%s", message)
                 args[0].callback_errors.append(message)
+
+
+@contextlib.contextmanager
+def _timed(result: RunResult, stage: str) -> Iterator[None]:
+    """Add the block's wall time to ``result.stage_s[stage]`` (where a run's time goes, in metrics.json)."""
+    start = time.perf_counter()
+    try:
+        yield
+    finally:
+        result.stage_s[stage] = result.stage_s.get(stage, 0.0) + time.perf_counter() - start

@@ -189,6 +189,8 @@ def _summary(metrics: dict, run_dir: Path, code: int) -> None:
         f"RPE {fmt(metrics.get('rpe_trans_m'), ' m')} / {fmt(metrics.get('rpe_rot_deg'), ' deg')}   "
         f"KITTI drift {fmt(metrics.get('kitti_t_err_pct'), ' %')}",
         f"  PSNR {fmt(metrics.get('psnr'), ' dB')}  SSIM {fmt(metrics.get('ssim'))}  LPIPS {fmt(metrics.get('lpips'))}",
+        "  time: " + (", ".join(f"{stage} {seconds:.1f} s" for stage, seconds in metrics.get("stage_s", {}).items())
+                      or "n/a") + f" (wall {fmt(metrics.get('wall_s'), ' s')})",
         "  components: " + ", ".join(f"{g}={(c or 'none').rsplit('.', 1)[-1]}"
                                      for g, c in metrics["components"].items()),
     ]
