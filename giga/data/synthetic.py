@@ -18,17 +18,15 @@ from __future__ import annotations
 
 import math
 
-import cv2
 import numpy as np
 
 from giga.data.base import SequenceDataset, SequenceIndex
-from giga.data.synthetic_scene import Street
+from giga.data.synthetic_scene import Street, render_frame
 from giga.errors import DatasetError
 from giga.types import Intrinsics
 
 MIN_PERIMETER_M = 100.0  # shorter sequences drive part of a block of this size instead of a tiny one
 FPS = 10.0
-SUPERSAMPLE = 1.5  # colour samples per pixel side, averaged down: light antialiasing within budget
 
 
 class SyntheticStreet(SequenceDataset):
@@ -76,14 +74,7 @@ class SyntheticStreet(SequenceDataset):
     def render(self, raw: int) -> tuple[np.ndarray, np.ndarray]:
         """(RGB [H, W, 3] uint8, z-depth [H, W] float32) of raw frame ``raw``; the last one is cached."""
         if self._cache is None or self._cache[0] != raw:
-            K, pose = self.intrinsics, self.index.gt_poses[raw]
-            w, h = round(SUPERSAMPLE * K.width), round(SUPERSAMPLE * K.height)
-            sx, sy = w / K.width, h / K.height  # pixel centres of both grids stay aligned
-            fine = Intrinsics(sx * K.fx, sy * K.fy, sx * (K.cx + 0.5) - 0.5, sy * (K.cy + 0.5) - 0.5, w, h)
-            rgb, _ = self.street.render(pose, fine)
-            rgb = cv2.resize(rgb, (K.width, K.height), interpolation=cv2.INTER_AREA)
-            _, depth = self.street.render(pose, K, colour=False)
-            self._cache = (raw, np.clip(rgb * 255.0 + 0.5, 0, 255).astype(np.uint8), depth)
+            self._cache = (raw, *render_frame(self.street, self.index.gt_poses[raw], self.intrinsics))
         return self._cache[1], self._cache[2]
 
     def _load_image(self, raw: int) -> np.ndarray:

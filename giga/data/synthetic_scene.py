@@ -1,10 +1,14 @@
-"""A procedural city block and its analytic ray caster, behind the synthetic sequence.
+"""Procedural streets and their analytic ray caster, behind the synthetic sequences.
 
-A ring road (a rounded rectangle) is lined on both sides with axis-aligned box buildings; the
-ground is the plane ``y = GROUND_Y`` (world y points down, the camera rides 1.65 m above the road
-like KITTI's) and whatever no ray hits is sky, infinitely far. Optionally a ring of hills far
-around the block (``hills_distance``) and lower buildings (``building_height``) give views with
-distant content: a long street, for the level-of-detail experiments; the defaults draw neither.
+A ``Scene`` renders axis-aligned box buildings standing on the plane ``y = GROUND_Y`` (world y
+points down, the camera rides 1.65 m above the road like KITTI's); whatever no ray hits is sky,
+infinitely far. Where the roads run comes from a road network (``Roads``: road coordinates of any
+ground point) and where the car drives from a path (``Path``), so that one renderer serves both
+the block of ``Street`` (a ring road, which is both its network and its path) and the street grid
+of ``giga.data.synthetic_city``. In ``Street`` the ring road (a rounded rectangle) is lined on both
+sides with buildings; optionally a ring of hills far around the block (``hills_distance``) and
+lower buildings (``building_height``) give views with distant content: a long street, for the
+level-of-detail experiments; the defaults draw neither.
 Layout, colours and noise all come from one seed, and textures are functions of world position,
 so a place looks the same whenever it is revisited while different places differ (window rhythms,
 blinds, shop signs, paint).
@@ -19,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Protocol
 
 import cv2
 import numpy as np
@@ -34,6 +39,7 @@ INNER_FACADE = ROAD_RIGHT - KERB - SIDEWALK  # building lines, before each build
 OUTER_FACADE = ROAD_LEFT + KERB + SIDEWALK
 LAP_DRIFT = 0.4  # metres the car moves left per lap
 NOISE_SIZE = 512  # texels of the tileable noise textures
+SUPERSAMPLE = 1.5  # colour samples per pixel side, averaged down: light antialiasing within budget
 FACE_SHADE = np.array([0.95, 0.70, 0.85, 0.60], np.float32)  # faces looking -x, +x, -z, +z
 WALL_COLOURS = np.array([  # render, brick, sandstone, concrete, pastels, dark brick, ...
     [0.82, 0.76, 0.64], [0.62, 0.32, 0.24], [0.78, 0.64, 0.44], [0.62, 0.62, 0.60], [0.86, 0.84, 0.78],
@@ -52,6 +58,21 @@ def _drive(x, z, heading, curvature: float, d):
         return x + d * np.sin(heading), z + d * np.cos(heading), heading + 0 * d
     end = heading + curvature * d
     return x + (np.cos(heading) - np.cos(end)) / curvature, z + (np.sin(end) - np.sin(heading)) / curvature, end
+
+
+class Roads(Protocol):
+    """A road network as the ground shader sees it."""
+
+    def road_coords(self, x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(signed distance across the road, positive to the left of the lane the car drives, so that
+        the road spans [ROAD_RIGHT, ROAD_LEFT] and kerb and pavement lie beyond; a coordinate along it)."""
+
+
+class Path(Protocol):
+    """Where the car drives."""
+
+    def at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World (x, z, heading) after driving ``s`` metres; heading 0 looks along +z, +pi/2 along +x."""
 
 
 @dataclass(frozen=True)
@@ -117,8 +138,8 @@ class Buildings:
         return np.where(face < 2, self.z1[box] - self.z0[box], self.x1[box] - self.x0[box]).astype(np.float32)
 
 
-def _row(rng, along: tuple[float, float], line: float, outward: int, axis: int,
-         setback: float, depth: tuple[float, float], height: tuple[float, float]) -> list[list[float]]:
+def row_of_boxes(rng, along: tuple[float, float], line: float, outward: int, axis: int,
+                 setback: float, depth: tuple[float, float], height: tuple[float, float]) -> list[list[float]]:
     """Boxes filling ``along`` with facades on ``line`` (plus a setback), extending ``outward``.
 
     ``axis`` 0: the facade is a plane x = const (the row runs along z); 1: z = const.
@@ -148,10 +169,10 @@ def make_buildings(ring: Ring, rng: np.random.Generator) -> Buildings:
     inner = dict(setback=1.5, depth=(5.0, 9.0), height=(6.0, 18.0))  # overlaps inside the block are hidden
     boxes = []
     for sign in (-1, 1):  # the left/right sides run along z, the far/near sides along x
-        boxes += _row(rng, (-(zo + 12.0), zo + 12.0), sign * xo, sign, 0, **outer)
-        boxes += _row(rng, (-xo, xo), sign * zo, sign, 1, **outer)
-        boxes += _row(rng, (-hz, hz), sign * xi, -sign, 0, **inner)
-        boxes += _row(rng, (-hx, hx), sign * zi, -sign, 1, **inner)
+        boxes += row_of_boxes(rng, (-(zo + 12.0), zo + 12.0), sign * xo, sign, 0, **outer)
+        boxes += row_of_boxes(rng, (-xo, xo), sign * zo, sign, 1, **outer)
+        boxes += row_of_boxes(rng, (-hz, hz), sign * xi, -sign, 0, **inner)
+        boxes += row_of_boxes(rng, (-hx, hx), sign * zi, -sign, 1, **inner)
     half = 0.8 * (r + INNER_FACADE) / np.sqrt(2.0)  # keeps the pavilion's corner off the pavement
     if half > 1.0:
         for sx in (-1, 1):
@@ -159,6 +180,11 @@ def make_buildings(ring: Ring, rng: np.random.Generator) -> Buildings:
                 boxes.append([sx * hx - half, sx * hx + half, sz * hz - half, sz * hz + half, rng.uniform(4.0, 9.0)])
     b = np.array(boxes)
     b[:, :2] += cx
+    return furnish(b, rng)
+
+
+def furnish(b: np.ndarray, rng: np.random.Generator) -> Buildings:
+    """Buildings of boxes ``b`` [B, 5] (x0, x1, z0, z1, height) with seeded styles and colours."""
     n = len(b)
     style = np.stack([
         rng.uniform(2.8, 3.6, n), rng.uniform(3.6, 4.6, n), rng.uniform(1.8, 3.2, n), rng.uniform(0.40, 0.70, n),
@@ -178,6 +204,15 @@ def make_buildings(ring: Ring, rng: np.random.Generator) -> Buildings:
     palette[:, SHOP] = [0.9, 1.0, 1.1]
     palette[:, DOOR] = [1.2, 0.9, 0.6]
     return Buildings(b[:, 0], b[:, 1], b[:, 2], b[:, 3], b[:, 4], style, palette.reshape(-1, 3).T.copy())
+
+
+def scaled(buildings: Buildings, factor: float) -> Buildings:
+    """The same buildings, ``factor`` times as tall (windows and storeys keep their sizes)."""
+    if factor == 1.0:
+        return buildings
+    style = buildings.style.copy()
+    style[STYLE.index("height")] *= factor
+    return dataclasses.replace(buildings, height=buildings.height * factor, style=style)
 
 
 def noise_textures(rng: np.random.Generator, size: int = NOISE_SIZE) -> np.ndarray:
@@ -202,6 +237,19 @@ def _sample(texture: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     out = cv2.remap(texture, maps[0].reshape(rows, width), maps[1].reshape(rows, width), cv2.INTER_LINEAR,
                     borderMode=cv2.BORDER_WRAP)
     return out.ravel()[:n]
+
+
+def _hits_passed_over(b: np.ndarray, roof: np.ndarray) -> np.ndarray:
+    """[H, W] int32: of each column's hits, how many the ray of each row passes over (b < roof).
+
+    Rows look further down as v grows and roof lines only fall along a column's hits, so hit k is
+    passed over by the rows above the first that meets it: count those per hit and sum from below.
+    """
+    (H,), (W, K) = b.shape, roof.shape
+    rows_over = np.searchsorted(b, roof.ravel(), side="left")  # [W * K] how many rows pass over each hit
+    counts = np.bincount(np.repeat(np.arange(W), K) * (H + 1) + rows_over, minlength=W * (H + 1))
+    passed = np.cumsum(counts.reshape(W, H + 1)[:, ::-1], axis=1)[:, ::-1]  # hits passed over by row >= v
+    return np.ascontiguousarray(passed[:, 1:].T, dtype=np.int32)
 
 
 def _hash(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -244,40 +292,11 @@ class Hills:
 HILL_WAVES = 5
 
 
-class Street:
-    """The block of one seed: path, buildings, noise; renders any upright camera pose."""
+class Scene:
+    """Buildings on a road network under a sky, rendered for any upright camera pose."""
 
-    def __init__(self, perimeter: float, seed: int, building_height: float = 1.0, hills_distance: float = 0.0,
-                 hills_height: float = 40.0, block_aspect: float = 1.875):
-        rng = np.random.default_rng(seed)
-        self.ring = Ring.with_perimeter(perimeter, block_aspect)
-        self.buildings = make_buildings(self.ring, rng)
-        if building_height != 1.0:
-            self.buildings = dataclasses.replace(self.buildings, height=self.buildings.height * building_height)
-            self.buildings.style[STYLE.index("height")] *= building_height
-        self.noise = noise_textures(rng)
-        self.wobble = rng.uniform(-1.0, 1.0, 4) * [0.15, 0.08, 0.012, 0.008]  # m, m, rad, rad
-        self.hills = None
-        if hills_distance > 0:  # their own generator: the block of a seed does not change
-            phases = np.random.default_rng([seed, 1]).uniform(0, 2 * np.pi, HILL_WAVES)
-            self.hills = Hills(self.ring.centre_x, float(hills_distance), float(hills_height), phases)
-
-    def poses(self, s: np.ndarray) -> np.ndarray:
-        """[N, 4, 4] world_T_cam after ``s`` metres: the path plus a periodic weave and yaw wobble.
-
-        The car also drifts ``LAP_DRIFT`` to the left per lap, so a revisit sees the start from a
-        slightly different viewpoint. All offsets vanish at s = 0: the first camera is the world frame.
-        """
-        x, z, heading = self.ring.at(s)
-        phase = 2 * np.pi * np.asarray(s, dtype=np.float64) / self.ring.perimeter
-        weave = self.wobble[0] * np.sin(5 * phase) + self.wobble[1] * np.sin(13 * phase)
-        lateral = weave - LAP_DRIFT * phase / (2 * np.pi)
-        yaw = heading + self.wobble[2] * np.sin(7 * phase) + self.wobble[3] * np.sin(17 * phase)
-        T = np.tile(np.eye(4), (len(x), 1, 1))
-        T[:, 0, 0], T[:, 0, 2], T[:, 2, 0], T[:, 2, 2] = np.cos(yaw), np.sin(yaw), -np.sin(yaw), np.cos(yaw)
-        T[:, 0, 3] = x + lateral * np.cos(heading)  # the camera's right is (cos, 0, -sin)
-        T[:, 2, 3] = z - lateral * np.sin(heading)
-        return T
+    def __init__(self, roads: Roads, buildings: Buildings, noise: np.ndarray, hills: Hills | None = None):
+        self.roads, self.buildings, self.noise, self.hills = roads, buildings, noise, hills
 
     def render(self, world_T_cam: np.ndarray, intrinsics: Intrinsics, colour: bool = True):
         """(RGB [H, W, 3] float32 in [0, 1] or None, z-depth [H, W] float32 with 0 for sky).
@@ -286,17 +305,15 @@ class Street:
         """
         R, centre = world_T_cam[:3, :3], [float(c) for c in world_T_cam[:3, 3]]  # floats keep float32 float32
         if abs(R[1, 1] - 1.0) > 1e-9:
-            raise ValueError("the synthetic street renders upright cameras only (yaw, no pitch or roll)")
+            raise ValueError("the synthetic scenes render upright cameras only (yaw, no pitch or roll)")
         W, H = intrinsics.width, intrinsics.height
         a = (np.arange(W) - intrinsics.cx) / intrinsics.fx  # [W] ray slopes across, camera frame
         b = ((np.arange(H) - intrinsics.cy) / intrinsics.fy).astype(np.float32)  # [H] down
         dx, dz = a * R[0, 0] + R[0, 2], a * R[2, 0] + R[2, 2]  # [W] horizontal ray directions
-        roof, t, box, along, face = self._columns(centre, R[:, 2], dx, dz)
+        roof, t, box, along, face = self._columns(centre, R[:, 2], dx, dz, b[0])
         dx, dz = dx.astype(np.float32), dz.astype(np.float32)
         K = roof.shape[1]
-        idx = np.zeros((H, W), np.int32)
-        for k in range(K):  # roof lines only fall with k: count the hits the ray passes over
-            idx += b[:, None] < roof[:, k]
+        idx = _hits_passed_over(b, roof)
         flat = (np.arange(W) * K + np.minimum(idx, K - 1)).ravel()
         lam = np.where(idx.ravel() < K, t.ravel()[flat], np.inf)
         to_ground = np.where(b > 0, (GROUND_Y - centre[1]) / np.maximum(b, 1e-9), np.inf).astype(np.float32)
@@ -327,14 +344,23 @@ class Street:
         rgb[:, s] = self._sky(np.arctan2(dx, dz)[cs], -b[rows] / np.hypot(a, 1.0)[cs])
         return rgb.reshape(3, H, W).transpose(1, 2, 0), depth.reshape(H, W)
 
-    def _columns(self, centre, forward, dx, dz):
-        """Per column, the buildings its rays cross in top view, nearest first, each [W, K] with K
-        the most any column crosses: roof-line slope (from the nearest hit to here), z-depth, box,
-        position along the face, face (0..3 for faces looking -x, +x, -z, +z)."""
+    def _candidates(self, centre, forward, dx: np.ndarray, dz: np.ndarray) -> np.ndarray:
+        """Ids of the boxes the columns (horizontal ray directions ``dx``, ``dz``) may hit: here those
+        not wholly behind the camera."""
         bl = self.buildings
         corners_x, corners_z = np.stack([bl.x0, bl.x1, bl.x0, bl.x1]), np.stack([bl.z0, bl.z0, bl.z1, bl.z1])
         ahead = ((corners_x - centre[0]) * forward[0] + (corners_z - centre[2]) * forward[2]).max(axis=0) > 0
-        box = np.flatnonzero(ahead) if ahead.any() else np.arange(1)  # those wholly behind cannot be seen
+        return np.flatnonzero(ahead) if ahead.any() else np.arange(1)
+
+    def _columns(self, centre, forward, dx, dz, top: np.float32, box: np.ndarray | None = None):
+        """Per column, the buildings its rays cross in top view, nearest first, each [W, K] with K
+        the most any column needs: roof-line slope (from the nearest hit to here), z-depth, box,
+        position along the face, face (0..3 for faces looking -x, +x, -z, +z). A column needs its
+        hits up to the first whose roof line is above ``top``, the slope of the image's top row:
+        no ray of the column passes over that one. ``box``: the boxes to cast against (default:
+        the candidates)."""
+        bl = self.buildings
+        box = self._candidates(centre, forward, dx, dz) if box is None else box
         dx = np.where(np.abs(dx) < 1e-12, 1e-12, dx)[:, None]
         dz = np.where(np.abs(dz) < 1e-12, 1e-12, dz)[:, None]
         tx0, tx1 = (bl.x0[box] - centre[0]) / dx, (bl.x1[box] - centre[0]) / dx
@@ -354,8 +380,11 @@ class Street:
         face = np.where(x_face, (dx < 0).astype(int), 2 + (dz < 0))
         with np.errstate(invalid="ignore"):
             roof = np.where(np.isfinite(t), (GROUND_Y - bl.height[ids] - centre[1]) / t, np.inf)
-        roof = np.minimum.accumulate(roof, axis=1)  # farther hits show only above nearer roofs
-        return roof.astype(np.float32), t.astype(np.float32), ids, along.astype(np.float32), face
+        roof = np.minimum.accumulate(roof, axis=1).astype(np.float32)  # farther hits show only above nearer roofs
+        covered = roof <= top
+        needed = np.where(covered.any(axis=1), covered.argmax(axis=1) + 1, K)
+        K = max(1, int(needed.max()))
+        return roof[:, :K], t[:, :K].astype(np.float32), ids[:, :K], along[:, :K].astype(np.float32), face[:, :K]
 
     def _bays(self, box: np.ndarray, along: np.ndarray, face: np.ndarray) -> np.ndarray:
         """What of each column hit depends only on its position along the face: 18 arrays [W * K]."""
@@ -422,7 +451,7 @@ class Street:
 
     def _ground(self, x: np.ndarray, z: np.ndarray, depth: np.ndarray) -> np.ndarray:
         """[3, N] asphalt with patches and lane markings, light kerbs, pavements of flagstones."""
-        v, along = self.ring.road_coords(x, z)
+        v, along = self.roads.road_coords(x, z)
         grain = _sample(self.noise[0], x / 0.03, z / 0.03)
         coarse = _sample(self.noise[1], x / 0.4, z / 0.4)
         patches = _sample(self.noise[2], x / 0.4, z / 0.4) > 1.2
@@ -452,3 +481,49 @@ class Street:
         haze, blue = np.array([[0.78], [0.84], [0.90]], np.float32), np.array([[0.42], [0.60], [0.86]], np.float32)
         sky = haze + (blue - haze) * np.clip(elevation * 2.0, 0.0, 1.0)
         return sky + (0.95 - sky) * np.clip(clouds * 0.3 - 0.1, 0.0, 0.6)
+
+
+class Street(Scene):
+    """The block of one seed: a ring road (its network and its path), buildings, noise."""
+
+    def __init__(self, perimeter: float, seed: int, building_height: float = 1.0, hills_distance: float = 0.0,
+                 hills_height: float = 40.0, block_aspect: float = 1.875):
+        rng = np.random.default_rng(seed)
+        self.ring = Ring.with_perimeter(perimeter, block_aspect)
+        buildings = scaled(make_buildings(self.ring, rng), building_height)
+        noise = noise_textures(rng)
+        self.wobble = rng.uniform(-1.0, 1.0, 4) * [0.15, 0.08, 0.012, 0.008]  # m, m, rad, rad
+        hills = None
+        if hills_distance > 0:  # their own generator: the block of a seed does not change
+            phases = np.random.default_rng([seed, 1]).uniform(0, 2 * np.pi, HILL_WAVES)
+            hills = Hills(self.ring.centre_x, float(hills_distance), float(hills_height), phases)
+        super().__init__(self.ring, buildings, noise, hills)
+
+    def poses(self, s: np.ndarray) -> np.ndarray:
+        """[N, 4, 4] world_T_cam after ``s`` metres: the path plus a periodic weave and yaw wobble.
+
+        The car also drifts ``LAP_DRIFT`` to the left per lap, so a revisit sees the start from a
+        slightly different viewpoint. All offsets vanish at s = 0: the first camera is the world frame.
+        """
+        x, z, heading = self.ring.at(s)
+        phase = 2 * np.pi * np.asarray(s, dtype=np.float64) / self.ring.perimeter
+        weave = self.wobble[0] * np.sin(5 * phase) + self.wobble[1] * np.sin(13 * phase)
+        lateral = weave - LAP_DRIFT * phase / (2 * np.pi)
+        yaw = heading + self.wobble[2] * np.sin(7 * phase) + self.wobble[3] * np.sin(17 * phase)
+        T = np.tile(np.eye(4), (len(x), 1, 1))
+        T[:, 0, 0], T[:, 0, 2], T[:, 2, 0], T[:, 2, 2] = np.cos(yaw), np.sin(yaw), -np.sin(yaw), np.cos(yaw)
+        T[:, 0, 3] = x + lateral * np.cos(heading)  # the camera's right is (cos, 0, -sin)
+        T[:, 2, 3] = z - lateral * np.sin(heading)
+        return T
+
+
+def render_frame(scene: Scene, world_T_cam: np.ndarray, K: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
+    """(RGB [H, W, 3] uint8, z-depth [H, W] float32) of one frame: colour supersampled and averaged
+    down, depth exact at the pixel centres."""
+    w, h = round(SUPERSAMPLE * K.width), round(SUPERSAMPLE * K.height)
+    sx, sy = w / K.width, h / K.height  # pixel centres of both grids stay aligned
+    fine = Intrinsics(sx * K.fx, sy * K.fy, sx * (K.cx + 0.5) - 0.5, sy * (K.cy + 0.5) - 0.5, w, h)
+    rgb, _ = scene.render(world_T_cam, fine)
+    rgb = cv2.resize(rgb, (K.width, K.height), interpolation=cv2.INTER_AREA)
+    _, depth = scene.render(world_T_cam, K, colour=False)
+    return np.clip(rgb * 255.0 + 0.5, 0, 255).astype(np.uint8), depth

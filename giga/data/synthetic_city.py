@@ -1,0 +1,178 @@
+"""The embedded long drive: kilometres through a procedural city grid, with exact ground truth.
+
+The synthetic street (``giga.data.synthetic``) is one lap of one block; long-run benchmarks need
+more: memory and time per frame over tens of thousands of frames, kill-and-resume, loop closure at
+scale with revisits in both directions. This drive goes through a grid of ``blocks_x`` x
+``blocks_z`` blocks (``giga.data.city_layout``), turning left and right at random at intersections,
+for ``n_frames`` frames of ``step_m`` at 10 Hz; the route grows as long as the frames need. It keeps
+to the right lane, so a street driven the other way is seen from the other lane. At a share
+``red_lights`` of the intersections it reaches, chosen by seed, the car waits ``red_light_frames``
+frames at the stop line; ``stops`` and ``speeds`` work as in the synthetic street. Rendering,
+textures (functions of world position: a place looks the same when revisited) and conventions are
+the street's: world y down, the camera 1.65 m above the road, the first camera is the world frame,
+z-depth exact with 0 for sky, colour supersampled. Frames are rendered on demand; nothing is
+precomputed but the route and the poses.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from giga.data.base import SequenceDataset, SequenceIndex
+from giga.data.city_layout import MIN_SPACING, StreetGrid, centred_grid, walk
+from giga.data.synthetic import FPS, driven_distances
+from giga.data.synthetic_scene import Path, Scene, noise_textures, render_frame, scaled
+from giga.errors import DatasetError
+from giga.types import Intrinsics
+
+WEAVE_PERIODS = (53.0, 19.0, 41.0, 17.0)  # metres driven per period of the weave and of the yaw wobble
+NEAR = 50.0  # metres: the first pass of the caster; nearer rows of facades hide most of the city
+
+
+class City(Scene):
+    """The grid's buildings of one seed, and the car's poses along a route through them."""
+
+    def __init__(self, grid: StreetGrid, route: Path, seed: int, building_height: float = 1.0):
+        rng = np.random.default_rng(seed)
+        buildings = scaled(grid.buildings(rng), building_height)
+        noise = noise_textures(rng)
+        self.wobble = rng.uniform(-1.0, 1.0, 4) * [0.15, 0.08, 0.012, 0.008]  # m, m, rad, rad
+        self.grid, self.route = grid, route
+        super().__init__(grid, buildings, noise)
+        b = self.buildings
+        self._corners = np.stack([b.x0, b.x1, b.x0, b.x1]), np.stack([b.z0, b.z0, b.z1, b.z1])  # [4, B] each
+
+    def poses(self, s: np.ndarray) -> np.ndarray:
+        """[N, 4, 4] world_T_cam after ``s`` metres: the route plus a weave in the lane and a yaw wobble,
+        both functions of the distance driven that vanish at s = 0."""
+        x, z, heading = self.route.at(s)
+        phase = [2 * np.pi * np.asarray(s, dtype=np.float64) / period for period in WEAVE_PERIODS]
+        lateral = self.wobble[0] * np.sin(phase[0]) + self.wobble[1] * np.sin(phase[1])
+        yaw = heading + self.wobble[2] * np.sin(phase[2]) + self.wobble[3] * np.sin(phase[3])
+        T = np.tile(np.eye(4), (len(x), 1, 1))
+        T[:, 0, 0], T[:, 0, 2], T[:, 2, 0], T[:, 2, 2] = np.cos(yaw), np.sin(yaw), -np.sin(yaw), np.cos(yaw)
+        T[:, 0, 3] = x + lateral * np.cos(heading)  # the camera's right is (cos, 0, -sin)
+        T[:, 2, 3] = z - lateral * np.sin(heading)
+        return T
+
+    def _candidates(self, centre, forward, dx: np.ndarray, dz: np.ndarray) -> np.ndarray:
+        """Those ahead that are not wholly outside the view's wedge: a city has many more boxes than a
+        block, and most of them are beside or behind the camera."""
+        px, pz = self._corners[0] - centre[0], self._corners[1] - centre[2]
+        keep = (px * forward[0] + pz * forward[2]).max(axis=0) > 0  # not wholly behind
+        for ex, ez in ((dx[0], dz[0]), (dx[-1], dz[-1])):  # the edge columns bound the wedge
+            inward = np.sign(ex * forward[2] - ez * forward[0])
+            keep &= (inward * (ex * pz - ez * px)).max(axis=0) > -1e-6
+        return np.flatnonzero(keep) if keep.any() else np.arange(1)
+
+    def _columns(self, centre, forward, dx, dz, top: np.float32, box: np.ndarray | None = None):
+        """As the scene casts, in two passes: against the boxes within ``NEAR`` metres, then against
+        all candidates only in the columns not covered to the image's top by a hit within ``NEAR``
+        (those looking down a street). Farther boxes cannot matter to a covered column, so the result
+        is the one-pass result, at a fraction of its cost in a city of many boxes."""
+        box = self._candidates(centre, forward, dx, dz) if box is None else box
+        bl = self.buildings
+        gap_x = np.maximum(np.maximum(bl.x0[box] - centre[0], centre[0] - bl.x1[box]), 0.0)
+        gap_z = np.maximum(np.maximum(bl.z0[box] - centre[2], centre[2] - bl.z1[box]), 0.0)
+        near = box[np.hypot(gap_x, gap_z) < NEAR]
+        if len(near) == 0 or len(near) == len(box):
+            return super()._columns(centre, forward, dx, dz, top, box)
+        first = super()._columns(centre, forward, dx, dz, top, near)
+        roof, t = first[0], first[1]
+        reach = t * np.hypot(dx, dz)[:, None]  # horizontal metres to each hit
+        uncovered = ~((roof <= top) & (reach < NEAR)).any(axis=1)
+        if not uncovered.any():
+            return first
+        again = super()._columns(centre, forward, dx[uncovered], dz[uncovered], top, box)
+        K = max(first[0].shape[1], again[0].shape[1])
+        fills = (None, np.inf, 0, 0.0, 0)  # roof lines carry their last value on; depth: no hit
+        merged = [_pad(a, K, fill) for a, fill in zip(first, fills, strict=True)]
+        for whole, part, fill in zip(merged, again, fills, strict=True):
+            whole[uncovered] = _pad(part, K, fill)
+        return tuple(merged)
+
+
+class SyntheticCity(SequenceDataset):
+    """A seeded drive through a city grid rendered by analytic ray casting: RGB, z-depth (0 for sky), poses."""
+
+    name = "synthetic_city"
+
+    def __init__(self, n_frames: int = 3000, width: int = 480, height: int = 144, seed: int = 0,
+                 step_m: float = 1.0, start: int = 0, end: int | None = None, stride: int = 1,
+                 blocks_x: int = 4, blocks_z: int = 4, street_spacing: float = 72.0, building_height: float = 1.0,
+                 red_lights: float = 0.25, red_light_frames: int = 30, stops: list | None = None,
+                 speeds: list | None = None):
+        _check(n_frames >= 2, "n_frames", "must be >= 2", n_frames)
+        _check(width >= 16 and height >= 16, "width, data.height", "must both be >= 16", f"{width}x{height}")
+        _check(step_m > 0, "step_m", "must be > 0 metres per frame", step_m)
+        _check(blocks_x >= 1 and blocks_z >= 1, "blocks_x, data.blocks_z", "must both be >= 1 (blocks of the grid)",
+               f"{blocks_x}, {blocks_z}")
+        _check(street_spacing >= MIN_SPACING, "street_spacing",
+               f"must be >= {MIN_SPACING:g} metres, or the blocks hold no buildings and the turns do not fit",
+               street_spacing)
+        _check(building_height > 0, "building_height", "must be > 0", building_height)
+        _check(0 <= red_lights <= 1, "red_lights", "must be a share of the intersections in [0, 1]", red_lights)
+        _check(red_light_frames >= 0, "red_light_frames", "must be >= 0 frames", red_light_frames)
+        self.n_frames, self.step_m, self._size = int(n_frames), float(step_m), (int(width), int(height))
+        speeds = speeds or []
+        user_stops = list(stops or [])
+        distances = driven_distances(self.n_frames, self.step_m, user_stops, speeds)  # [N] metres
+        grid, first = centred_grid(int(blocks_x), int(blocks_z), float(street_spacing))
+        # a red light only holds the car back: the route need not reach beyond the distance without them
+        route = walk(grid, first, float(distances[-1]) + street_spacing, np.random.default_rng([seed, 1]))
+        red = np.random.default_rng([seed, 2]).random(len(route.junctions)) < red_lights
+        #: [frame, length] of each wait at a red light (frame: the last one before the stop line).
+        self.red_light_stops: list[list[int]] = []
+        for line in route.junctions[red] if red_light_frames > 0 else []:
+            if line > distances[-1]:
+                break
+            frame = int(np.searchsorted(distances, line, side="right")) - 1
+            self.red_light_stops.append([frame, int(red_light_frames)])
+            distances = driven_distances(self.n_frames, self.step_m, user_stops + self.red_light_stops, speeds)
+        self.distances, self.route = distances, route
+        self.city = City(grid, route, int(seed), float(building_height))
+        self._cache: tuple[int, np.ndarray, np.ndarray] | None = None
+        super().__init__(start, end, stride)
+
+    @property
+    def route_length_m(self) -> float:
+        """The distance driven from the first frame to the last."""
+        return float(self.distances[-1])
+
+    def _index(self) -> SequenceIndex:
+        w, h = self._size
+        return SequenceIndex(
+            images=[f"synthetic_city#{i}" for i in range(self.n_frames)],
+            timestamps=np.arange(self.n_frames) / FPS,
+            intrinsics=Intrinsics(0.6 * w, 0.6 * w, (w - 1) / 2, (h - 1) / 2, w, h),
+            gt_poses=self.city.poses(self.distances),
+            depths=[f"synthetic_city#{i}" for i in range(self.n_frames)],
+        )
+
+    def render(self, raw: int) -> tuple[np.ndarray, np.ndarray]:
+        """(RGB [H, W, 3] uint8, z-depth [H, W] float32) of raw frame ``raw``; the last one is cached.
+
+        As the synthetic street renders: colour supersampled and averaged down, depth at pixel centres.
+        """
+        if self._cache is None or self._cache[0] != raw:
+            self._cache = (raw, *render_frame(self.city, self.index.gt_poses[raw], self.intrinsics))
+        return self._cache[1], self._cache[2]
+
+    def _load_image(self, raw: int) -> np.ndarray:
+        return self.render(raw)[0]
+
+    def _load_depth(self, raw: int) -> np.ndarray:
+        return self.render(raw)[1]
+
+
+def _pad(columns: np.ndarray, K: int, fill: float | None) -> np.ndarray:
+    """[W, K] from [W, k <= K], as one cast over more columns leaves them: ``fill`` after the hits,
+    or (None) the last value repeated."""
+    W, k = columns.shape
+    tail = np.repeat(columns[:, -1:], K - k, axis=1) if fill is None else np.full((W, K - k), fill, columns.dtype)
+    return np.concatenate([columns, tail], axis=1)
+
+
+def _check(ok: bool, key: str, rule: str, got) -> None:
+    if not ok:
+        raise DatasetError(f"data.{key} {rule}, got {got}")
