@@ -1,8 +1,22 @@
-"""The torch device of a component: ``auto`` takes CUDA when present, else the CPU."""
+"""The torch device of a component (``auto`` takes CUDA when present, else the CPU), and the
+process-wide CPU threading policy of giga's commands."""
 
 from __future__ import annotations
 
+import os
+
 from giga.errors import ConfigError
+
+
+def sleeping_openmp_threads() -> None:
+    """Make OpenMP's idle threads sleep instead of spinning, unless the user chose otherwise.
+
+    By default an OpenMP thread that runs out of work spins for a while, holding a core that a
+    preempted sibling or another job needs: beside one busy process DISK+LightGlue took twice as
+    long and a third more CPU, and passively no longer than it takes quietly (docs/benchmarks.md).
+    OpenMP reads the variable once, when torch loads it, so this runs before anything imports torch.
+    """
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 
 def resolve_device(name: str = "auto"):

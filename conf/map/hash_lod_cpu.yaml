@@ -1,14 +1,14 @@
 # The hash LoD map on a CPU budget, what map=hash_lod (the default) falls back to without CUDA (the
-# no-argument run: ~60 keyframes in ~3 minutes of mapping):
-# the paper's map with fewer steps per keyframe, a keyframe adding points only where the map does not
-# already draw (about 1/3 of the Gaussians per view), and one thread (on a shared 2-core machine a
-# second one made steps several times slower). Figures in docs/benchmarks.md ("Map").
+# no-argument run): the paper's map with fewer steps per keyframe and a keyframe adding points only
+# where the map does not already draw (about 1/3 of the Gaussians per view). Figures in
+# docs/benchmarks.md ("Map"; threads: "Runtime at scale").
 defaults:
   - hash_lod
   - _self_
 
 iterations: 3          # steps per keyframe over the window (paper: 100)
 coverage_alpha: 0.5    # add points only where the map renders alpha < 0.5 (or too far behind them)
-threads: 1
+threads: null          # every core: with OpenMP's idle threads sleeping (giga sets OMP_WAIT_POLICY=PASSIVE) a
+                       # second thread helps alone and beside another job
 refine_iterations: 150 # final colour refinement: on the no-argument run +21 s, PSNR 24.3 -> 26.2 dB, LPIPS 0.22 -> 0.15
 cpu_fallback: null     # this is the CPU budget

@@ -219,6 +219,9 @@ def _app(cfg: DictConfig) -> None:
 
 
 def main() -> None:
+    from giga.device import sleeping_openmp_threads
+
+    sleeping_openmp_threads()
     import hydra
 
     from giga.plugins.search_path import register_search_path

@@ -207,6 +207,9 @@ def run(args: argparse.Namespace) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     """Run giga-render with ``argv`` (default: the command line); 0 on success, 2 on a user error."""
+    from giga.device import sleeping_openmp_threads
+
+    sleeping_openmp_threads()
     args = _parser().parse_args(argv)
     try:
         summary = run(args)
