@@ -110,3 +110,19 @@ def test_an_unwritable_run_folder_is_one_sentence(tmp_path):
     assert proc.returncode == 2 and no_traceback(proc.stdout, proc.stderr)
     assert proc.stderr.strip() == ("giga: error: hydra.run.dir=/proc/giga-run: cannot create /proc/giga-run "
                                    "(No such file or directory): give a writable folder")
+
+
+def test_a_folder_that_cannot_take_the_outputs_is_one_sentence(tmp_path, monkeypatch):
+    """A full disk at the final write (the journal already holds the poses): OutputError, exit 1."""
+    from giga import outputs
+    from giga.cli.main import _write_outputs, exit_code
+    from giga.errors import OutputError
+    from giga.pipeline import RunResult
+
+    def full_disk(*args):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(outputs, "write_run", full_disk)
+    with pytest.raises(OutputError, match=r"cannot write the outputs to .* \(No space left on device\): free space"):
+        _write_outputs(tmp_path, RunResult(), None, None, [], None)
+    assert exit_code("failed") == 1

@@ -48,7 +48,7 @@ def run(cfg: DictConfig) -> dict:
     from giga.callbacks.journal import JournalCallback
     from giga.callbacks.progress import ProgressCallback
     from giga.eval.run_folder import claim_run_dir
-    from giga.outputs import max_lost_fraction, write_run
+    from giga.outputs import max_lost_fraction
     from giga.pipeline import Pipeline
 
     hydra_cfg = HydraConfig.get()
@@ -74,7 +74,7 @@ def run(cfg: DictConfig) -> dict:
         for f in fallbacks:
             log.warning("FALLBACK %s=%s -> %s=%s: %s", f.group, f.requested, f.group, f.used, f.reason)
         result = pipeline.run(dataset)
-        metrics = _write_outputs(run_dir, result, dataset, components, fallbacks, cfg, write_run)
+        metrics = _write_outputs(run_dir, result, dataset, components, fallbacks, cfg)
         for cb in pipeline.callbacks:  # those still on: one that failed during the run was switched off
             _quietly(cb.on_metrics, metrics)
     finally:
@@ -115,9 +115,11 @@ def _intrinsics(dataset):
         return None
 
 
-def _write_outputs(run_dir: Path, result, dataset, components, fallbacks, cfg, write_run) -> dict:
+def _write_outputs(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dict:
     """``write_run``; a folder that cannot be written (full disk, read-only) ends the run with one
     sentence instead of a traceback, pointing at what is already on disk."""
+    from giga.outputs import write_run
+
     try:
         return write_run(run_dir, result, dataset, components, fallbacks, cfg)
     except OSError as e:
