@@ -65,7 +65,7 @@ def run(cfg: DictConfig) -> dict:
         claim = claim_run_dir(run_dir)
         _seed(cfg.seed)
         callbacks = [ProgressCallback(len(dataset), cfg.output.progress),
-                     JournalCallback(run_dir, _intrinsics(dataset))]
+                     JournalCallback(run_dir, getattr(dataset, "intrinsics", None))]
         if cfg.get("logger"):
             callbacks.append(instantiate(cfg.logger, "logger", dir=str(run_dir)))
         pipeline = Pipeline(components, callbacks, cfg.mapping.window_recent, cfg.mapping.window_random, cfg.seed,
@@ -105,14 +105,6 @@ def run(cfg: DictConfig) -> dict:
     if code:
         sys.exit(code)
     return metrics
-
-
-def _intrinsics(dataset):
-    """The dataset's camera, or None where it has none before its first frame."""
-    try:
-        return dataset.intrinsics
-    except Exception:  # noqa: BLE001 - the journal then writes the first keyframe's camera
-        return None
 
 
 def _write_outputs(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dict:

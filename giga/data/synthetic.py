@@ -29,7 +29,47 @@ MIN_PERIMETER_M = 100.0  # shorter sequences drive part of a block of this size 
 FPS = 10.0
 
 
-class SyntheticStreet(SequenceDataset):
+class RenderedSequence(SequenceDataset):
+    """A sequence rendered on demand from a synthetic scene along ``distances``: frames, exact depth, poses.
+
+    A subclass sets ``n_frames``, ``distances`` and ``_size`` (width, height) and provides ``scene``
+    (anything with ``poses(distances)`` and ``render``) before ``SequenceDataset.__init__``.
+    """
+
+    n_frames: int
+    distances: np.ndarray
+    _size: tuple[int, int]
+    _cache: tuple[int, np.ndarray, np.ndarray] | None = None
+
+    @property
+    def scene(self):
+        raise NotImplementedError
+
+    def _index(self) -> SequenceIndex:
+        w, h = self._size
+        sources = [f"{self.name}#{i}" for i in range(self.n_frames)]
+        return SequenceIndex(
+            images=sources,
+            timestamps=np.arange(self.n_frames) / FPS,
+            intrinsics=Intrinsics(0.6 * w, 0.6 * w, (w - 1) / 2, (h - 1) / 2, w, h),
+            gt_poses=self.scene.poses(self.distances),
+            depths=sources,
+        )
+
+    def render(self, raw: int) -> tuple[np.ndarray, np.ndarray]:
+        """(RGB [H, W, 3] uint8, z-depth [H, W] float32) of raw frame ``raw``; the last one is cached."""
+        if self._cache is None or self._cache[0] != raw:
+            self._cache = (raw, *render_frame(self.scene, self.index.gt_poses[raw], self.intrinsics))
+        return self._cache[1], self._cache[2]
+
+    def _load_image(self, raw: int) -> np.ndarray:
+        return self.render(raw)[0]
+
+    def _load_depth(self, raw: int) -> np.ndarray:
+        return self.render(raw)[1]
+
+
+class SyntheticStreet(RenderedSequence):
     """A seeded street loop rendered by analytic ray casting: RGB, z-depth (0 for sky) and poses."""
 
     name = "synthetic"
@@ -53,7 +93,6 @@ class SyntheticStreet(SequenceDataset):
         self.loop_frame = int(back[0]) if len(back) else None
         self.street = Street(perimeter, int(seed), building_height, hills_distance, hills_height,
                              float(block_aspect))
-        self._cache: tuple[int, np.ndarray, np.ndarray] | None = None
         super().__init__(start, end, stride)
 
     @property
@@ -61,27 +100,9 @@ class SyntheticStreet(SequenceDataset):
         """The length of one lap of the ring road."""
         return self.street.ring.perimeter
 
-    def _index(self) -> SequenceIndex:
-        w, h = self._size
-        return SequenceIndex(
-            images=[f"synthetic#{i}" for i in range(self.n_frames)],
-            timestamps=np.arange(self.n_frames) / FPS,
-            intrinsics=Intrinsics(0.6 * w, 0.6 * w, (w - 1) / 2, (h - 1) / 2, w, h),
-            gt_poses=self.street.poses(self.distances),
-            depths=[f"synthetic#{i}" for i in range(self.n_frames)],
-        )
-
-    def render(self, raw: int) -> tuple[np.ndarray, np.ndarray]:
-        """(RGB [H, W, 3] uint8, z-depth [H, W] float32) of raw frame ``raw``; the last one is cached."""
-        if self._cache is None or self._cache[0] != raw:
-            self._cache = (raw, *render_frame(self.street, self.index.gt_poses[raw], self.intrinsics))
-        return self._cache[1], self._cache[2]
-
-    def _load_image(self, raw: int) -> np.ndarray:
-        return self.render(raw)[0]
-
-    def _load_depth(self, raw: int) -> np.ndarray:
-        return self.render(raw)[1]
+    @property
+    def scene(self) -> Street:
+        return self.street
 
 
 def driven_distances(n_frames: int, step_m: float, stops: list, speeds: list) -> np.ndarray:

@@ -18,12 +18,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from giga.data.base import SequenceDataset, SequenceIndex
 from giga.data.city_layout import MIN_SPACING, StreetGrid, centred_grid, walk
-from giga.data.synthetic import FPS, driven_distances
-from giga.data.synthetic_scene import Path, Scene, noise_textures, render_frame, scaled
+from giga.data.synthetic import RenderedSequence, driven_distances
+from giga.data.synthetic_scene import Path, Scene, noise_textures, scaled
 from giga.errors import DatasetError
-from giga.types import Intrinsics
 
 WEAVE_PERIODS = (53.0, 19.0, 41.0, 17.0)  # metres driven per period of the weave and of the yaw wobble
 NEAR = 50.0  # metres: the first pass of the caster; nearer rows of facades hide most of the city
@@ -92,7 +90,7 @@ class City(Scene):
         return tuple(merged)
 
 
-class SyntheticCity(SequenceDataset):
+class SyntheticCity(RenderedSequence):
     """A seeded drive through a city grid rendered by analytic ray casting: RGB, z-depth (0 for sky), poses."""
 
     name = "synthetic_city"
@@ -131,7 +129,6 @@ class SyntheticCity(SequenceDataset):
             distances = driven_distances(self.n_frames, self.step_m, user_stops + self.red_light_stops, speeds)
         self.distances, self.route = distances, route
         self.city = City(grid, route, int(seed), float(building_height))
-        self._cache: tuple[int, np.ndarray, np.ndarray] | None = None
         super().__init__(start, end, stride)
 
     @property
@@ -139,30 +136,9 @@ class SyntheticCity(SequenceDataset):
         """The distance driven from the first frame to the last."""
         return float(self.distances[-1])
 
-    def _index(self) -> SequenceIndex:
-        w, h = self._size
-        return SequenceIndex(
-            images=[f"synthetic_city#{i}" for i in range(self.n_frames)],
-            timestamps=np.arange(self.n_frames) / FPS,
-            intrinsics=Intrinsics(0.6 * w, 0.6 * w, (w - 1) / 2, (h - 1) / 2, w, h),
-            gt_poses=self.city.poses(self.distances),
-            depths=[f"synthetic_city#{i}" for i in range(self.n_frames)],
-        )
-
-    def render(self, raw: int) -> tuple[np.ndarray, np.ndarray]:
-        """(RGB [H, W, 3] uint8, z-depth [H, W] float32) of raw frame ``raw``; the last one is cached.
-
-        As the synthetic street renders: colour supersampled and averaged down, depth at pixel centres.
-        """
-        if self._cache is None or self._cache[0] != raw:
-            self._cache = (raw, *render_frame(self.city, self.index.gt_poses[raw], self.intrinsics))
-        return self._cache[1], self._cache[2]
-
-    def _load_image(self, raw: int) -> np.ndarray:
-        return self.render(raw)[0]
-
-    def _load_depth(self, raw: int) -> np.ndarray:
-        return self.render(raw)[1]
+    @property
+    def scene(self) -> City:
+        return self.city
 
 
 def _pad(columns: np.ndarray, K: int, fill: float | None) -> np.ndarray:

@@ -148,13 +148,10 @@ def is_running(run_dir: str | Path) -> bool:
 
 
 def _recover_trajectories(run_dir: Path) -> bool:
-    """Write the trajectory files of a run that ended before writing them, from its journal.
-
-    False (nothing written) when the journal holds no posed frame or the run is still going: the
-    live run writes its own files at its end.
-    """
+    """Write the trajectory files of a run that ended before writing them, from its journal; False
+    (nothing written) when the journal holds no posed frame."""
     journal = read_journal(run_dir)
-    if journal is None or is_running(run_dir):
+    if journal is None:
         return False
     write_trajectories(run_dir, journal.timestamps, journal.poses, journal.keyframe_mask, journal.gt)
     return True
@@ -167,10 +164,11 @@ def read_run(run_dir: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | 
     journal first.
     """
     run_dir = Path(run_dir)
-    if not (run_dir / TRAJECTORY).is_file() and not _recover_trajectories(run_dir):
-        if is_running(run_dir):
+    if not (run_dir / TRAJECTORY).is_file():
+        if is_running(run_dir):  # the live run writes its own trajectory files at its end
             raise DatasetError(f"{run_dir} is a run still in progress: evaluate it once it has ended")
-        raise DatasetError(f"{run_dir} is not a run folder: {TRAJECTORY} is missing and {FRAMES} holds no pose")
+        if not _recover_trajectories(run_dir):
+            raise DatasetError(f"{run_dir} is not a run folder: {TRAJECTORY} is missing and {FRAMES} holds no pose")
     stamps, est = read_trajectory(run_dir / TRAJECTORY, "tum")
     mask = np.zeros(len(stamps), dtype=bool)
     if (run_dir / KEYFRAMES).is_file():
