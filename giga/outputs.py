@@ -12,7 +12,6 @@ Trajectory metrics and the plot come from ``giga.eval.run_folder.evaluate_run``,
 from __future__ import annotations
 
 import logging
-import resource
 import sys
 import time
 from pathlib import Path
@@ -24,15 +23,11 @@ from giga.eval.run_folder import METRICS, evaluate_run, write_json, write_trajec
 from giga.eval.trajectory import empty_metrics
 from giga.eval.views import evaluate_views
 from giga.geometry import project_to_se3
+from giga.resources import peak_rss_mb
 
 log = logging.getLogger("giga")
 
 MAX_LOST_FRACTION = 0.5  # default eval.max_lost_fraction: more lost frames than this, and a run is degraded
-
-
-def peak_rss_mb() -> float:
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return rss / (1024 * 1024) if sys.platform == "darwin" else rss / 1024
 
 
 def write_run(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dict:

@@ -25,6 +25,10 @@ class _Entry:
     m: torch.Tensor  # first moment, like value
     v: torch.Tensor  # second moment, like value
     t: torch.Tensor  # steps taken: [rows] int64 for row tensors, [] for dense ones
+    # Row tensors grow into these (value, m, v, t with spare rows): a map growing by each keyframe
+    # would otherwise reallocate all its tensors every time, and the freed blocks of ever larger
+    # sizes fragment the heap (the process keeps growing far beyond the map's size).
+    buffers: tuple[torch.Tensor, ...] | None = None
 
 
 def _leaf(x: torch.Tensor) -> torch.Tensor:
@@ -65,13 +69,21 @@ class ParamSet:
 
     # -- growth and merging ------------------------------------------------------------------
     def append(self, name: str, rows: torch.Tensor) -> None:
-        """Add rows with zero Adam state."""
+        """Add rows with zero Adam state (into spare rows; the buffers grow by half when full)."""
         e = self._entries[name]
         rows = rows.to(e.value)
-        e.value = _leaf(torch.cat([e.value.detach(), rows]))
-        e.m = torch.cat([e.m, torch.zeros_like(rows)])
-        e.v = torch.cat([e.v, torch.zeros_like(rows)])
-        e.t = torch.cat([e.t, torch.zeros(len(rows), dtype=e.t.dtype, device=e.t.device)])
+        n, end = len(e.value), len(e.value) + len(rows)
+        if e.buffers is None or end > len(e.buffers[0]):
+            old = (e.value.detach(), e.m, e.v, e.t)
+            capacity = max(end, n + n // 2)
+            e.buffers = tuple(torch.empty((capacity, *x.shape[1:]), dtype=x.dtype, device=x.device) for x in old)
+            for buffer, x in zip(e.buffers, old, strict=True):
+                buffer[:n] = x
+        value, m, v, t = e.buffers
+        value[n:end] = rows
+        m[n:end], v[n:end], t[n:end] = 0, 0, 0
+        e.value = value[:end].detach().requires_grad_(True)  # a leaf on the buffer's memory
+        e.m, e.v, e.t = m[:end], v[:end], t[:end]
 
     def merge(self, space: str, group: torch.Tensor, n_groups: int) -> None:
         """Replace the rows of every tensor of ``space`` by the mean of each group (values and
@@ -80,7 +92,7 @@ class ParamSet:
         for e in self._entries.values():
             if e.space != space:
                 continue
-            e.value = _leaf(_mean_rows(e.value.detach(), group, counts))
+            e.value, e.buffers = _leaf(_mean_rows(e.value.detach(), group, counts)), None
             e.m, e.v = _mean_rows(e.m, group, counts), _mean_rows(e.v, group, counts)
             t = torch.zeros(n_groups, dtype=e.t.dtype, device=e.t.device)
             e.t = t.scatter_reduce_(0, group, e.t, "amax", include_self=False)

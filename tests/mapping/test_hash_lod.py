@@ -313,6 +313,24 @@ def test_growing_keeps_the_adam_state_of_existing_rows():
     assert torch.equal(grown["x"][[0, 2]], before[[0, 2]]) and not torch.equal(grown["x"][1], before[1])
 
 
+def test_rows_grow_into_spare_capacity_not_a_new_tensor_per_append():
+    from giga.mapping.params import ParamSet
+
+    p = ParamSet()
+    p.add("x", torch.zeros(0, 3), lr=0.1, space="anchor")
+    storages, rows = set(), []
+    for i in range(200):  # a keyframe's anchors at a time
+        row = torch.full((5, 3), float(i))
+        p.append("x", row)
+        rows.append(row)
+        storages.add(p["x"].untyped_storage().data_ptr())
+    assert len(storages) < 20  # grown by half when full: a few dozen reallocations, not one per append
+    assert p["x"].is_leaf and p["x"].requires_grad
+    assert torch.equal(p["x"].detach(), torch.cat(rows))
+    (p["x"] ** 2).sum().backward()  # a leaf like any other: gradients and steps work on it
+    assert p["x"].grad.shape == (1000, 3) and p.step({"anchor": torch.arange(10)})
+
+
 def test_non_finite_step_is_rolled_back_and_reported():
     kf = keyframes()[0]
     renderer = available_renderer()

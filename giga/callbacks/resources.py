@@ -1,0 +1,58 @@
+"""``resources.jsonl``: what a run costs as it goes, one line every ``every`` frames.
+
+Each line: frames processed, wall and CPU seconds since the start, resident memory now and its peak
+over the interval, keyframes and the map's size. A long drive's memory and speed can be read (and
+plotted, ``experiments/bench/bench_long_run.py``) while it runs, and after a crash.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from giga.callbacks.base import Callback
+from giga.resources import cpu_s, interval_peak_mb, rss_mb
+
+RESOURCES = "resources.jsonl"
+
+
+class ResourceCallback(Callback):
+    def __init__(self, run_dir: str | Path, every: int = 100):
+        if every < 1:
+            raise ValueError(f"output.resources_every must be >= 1, got {every}")
+        self.path, self.every = Path(run_dir) / RESOURCES, every
+        self._file = None
+        self._start = self._cpu = 0.0
+
+    def on_run_start(self, result) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = self.path.open("w")
+        self._start, self._cpu = time.perf_counter(), cpu_s()
+        interval_peak_mb()  # the intervals start here
+
+    def on_frame(self, result, record) -> None:
+        if len(result.frames) % self.every == 0:
+            self._write(result)
+
+    def on_run_end(self, result) -> None:
+        if result.frames and len(result.frames) % self.every:
+            self._write(result)
+
+    def _write(self, result) -> None:
+        stats = result.map_stats[-1] if result.map_stats else {}
+        line = {"frames": len(result.frames), "wall_s": round(time.perf_counter() - self._start, 3),
+                "cpu_s": round(cpu_s() - self._cpu, 3), "rss_mb": _mb(rss_mb()), "peak_rss_mb": _mb(interval_peak_mb()),
+                "keyframes": len(result.keyframes), "keyframes_in_memory": result.keyframes.n_resident,
+                **{k: stats[k] for k in ("n_anchors", "n_gaussians") if k in stats}}
+        self._file.write(json.dumps(line) + "\n")
+        self._file.flush()
+
+    def close(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+def _mb(value: float | None) -> float | None:
+    return None if value is None else round(value, 1)
