@@ -18,9 +18,15 @@ mapping:
   window_recent: 4   # recent keyframes optimised with each new keyframe
   window_random: 2   # plus this many random past keyframes
 
+memory:
+  # Keyframes whose image and depth stay in memory; older ones are re-read from the dataset (their
+  # depth from <run dir>/spill) when mapping, refinement or evaluation asks for them. null: all kept.
+  resident_keyframes: 16
+
 output:
   save_map: true     # map.ply when the map can be saved
   progress: auto     # auto | rich | log | none
+  resources_every: 100  # a line of resources.jsonl (time, CPU, memory, map size) every this many frames
 
 eval:
   alignment: sim3    # ATE alignment: sim3 (monocular default) | se3 | none

@@ -33,6 +33,8 @@ import numpy as np
 from giga.callbacks.base import Callback
 from giga.geometry import inverse, is_finite_pose, pose_problem, project_to_se3, relative, se3_exp, se3_log
 from giga.interfaces import Backend, DepthModel, LoopDetector, MapRepresentation, Renderer, Tracker
+from giga.keyframe_store import KeyframeStore, OnDemand
+from giga.resources import release_free_memory
 from giga.types import Camera, Frame, Keyframe, LoopCandidate, PoseUpdates, TrackingContext, TrackResult
 
 log = logging.getLogger(__name__)
@@ -85,11 +87,11 @@ class RunResult:
     """Everything a run produced, complete or not."""
 
     frames: list[FrameRecord] = field(default_factory=list)
-    keyframes: list[Keyframe] = field(default_factory=list)
+    keyframes: KeyframeStore = field(default_factory=KeyframeStore)  # whole keyframes, rebuilt on demand
     keyframe_poses: list[np.ndarray] = field(default_factory=list)  # current (optimised) world_T_cam
     loops: list[LoopCandidate] = field(default_factory=list)
     map_stats: list[dict] = field(default_factory=list)  # per keyframe, after its mapping step
-    heldout: list[tuple[Frame, int]] = field(default_factory=list)  # (frame, position in frames): novel views
+    heldout: list[int] = field(default_factory=list)  # positions in ``frames`` of the novel views
     wall_s: float = 0.0
     error: str | None = None  # set when the run stopped early
     error_traceback: str | None = None
@@ -100,6 +102,10 @@ class RunResult:
     def posed_keyframe(self, i: int) -> Keyframe:
         """Keyframe ``i`` with its current (optimised) pose."""
         return self.keyframes[i].with_pose(self.keyframe_poses[i])
+
+    def posed_keyframes(self) -> Sequence[Keyframe]:
+        """Every keyframe with its current pose, each rebuilt when asked for."""
+        return OnDemand(len(self.keyframes), self.posed_keyframe)
 
     @property
     def completed(self) -> bool:
@@ -117,10 +123,15 @@ class RunResult:
     def keyframe_mask(self) -> np.ndarray:
         return np.array([r.is_keyframe for r in self.frames], dtype=bool)
 
-    def heldout_views(self) -> list[tuple[Frame, np.ndarray]]:
-        """(frame, current pose) of every held-out non-keyframe."""
+    def heldout_views(self) -> Sequence[tuple[Frame, np.ndarray]]:
+        """(frame, current pose) of every held-out non-keyframe, each frame re-read when asked for."""
         poses = self.poses()
-        return [(frame, poses[i]) for frame, i in self.heldout]
+
+        def view(k: int) -> tuple[Frame, np.ndarray]:
+            i = self.heldout[k]
+            return self.keyframes.view(self.frames[i].index), poses[i]
+
+        return OnDemand(len(self.heldout), view)
 
     def gt_poses(self) -> np.ndarray | None:
         if not self.frames or any(r.gt_pose is None for r in self.frames):
@@ -151,9 +162,10 @@ class Pipeline:
         self.window_random = window_random
         self.rng = random.Random(seed)
 
-    def run(self, frames) -> RunResult:
-        """Process every frame of ``frames`` (any iterable of ``Frame``)."""
-        result = RunResult()
+    def run(self, frames, keyframes: KeyframeStore | None = None) -> RunResult:
+        """Process every frame of ``frames`` (any iterable of ``Frame``), keeping the keyframes in
+        ``keyframes`` (a store that re-reads old keyframes from the dataset; default: all in memory)."""
+        result = RunResult(keyframes=keyframes if keyframes is not None else KeyframeStore())
         self._non_keyframes = 0
         start = time.perf_counter()
         self._emit("on_run_start", result)
@@ -215,7 +227,8 @@ class Pipeline:
         if not track.tracking_lost:
             self._bridge_lost_frames(result)
         if not is_keyframe and self._keep_heldout():
-            result.heldout.append((frame, len(result.frames) - 1))
+            result.heldout.append(len(result.frames) - 1)
+            result.keyframes.keep_view(frame)
         if is_keyframe:
             self._keyframe(result.keyframes[-1], result)
         self._emit("on_frame", result, record)
@@ -288,7 +301,7 @@ class Pipeline:
         return TrackingContext(
             previous_pose=self._frame_pose(result, -1),
             keyframe_pose=kf_pose,
-            keyframe_index=result.keyframes[-1].frame.index,
+            keyframe_index=result.keyframes.frame_index(-1),
             **self._map_hooks(),
         )
 
@@ -324,13 +337,13 @@ class Pipeline:
             with _timed(result, "mapping"):
                 losses = self.c.map.optimize(self._window(result), self.c.renderer)
             result.map_stats.append({"keyframe": kf.id, **(losses or {}), **self.c.map.stats()})
+        release_free_memory()  # what a keyframe's work freed, so that memory follows the data
 
     def _refine(self, result: RunResult) -> None:
         if self.c.map is None or self.c.renderer is None or not result.keyframes:
             return
         with _timed(result, "refine"):
-            figures = self.c.map.refine([result.posed_keyframe(i) for i in range(len(result.keyframes))],
-                                        self.c.renderer)
+            figures = self.c.map.refine(result.posed_keyframes(), self.c.renderer)
         if figures:  # the last mapping step's figures stay; the refinement's come beside them
             last = result.map_stats[-1] if result.map_stats else {"keyframe": len(result.keyframes) - 1}
             result.map_stats.append({**last, **self.c.map.stats(), **{f"refine_{k}": v for k, v in figures.items()}})

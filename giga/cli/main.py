@@ -13,6 +13,7 @@ the sweep: its metrics.json says so.
 from __future__ import annotations
 
 import logging
+import shutil
 import signal
 import sys
 from pathlib import Path
@@ -24,6 +25,7 @@ log = logging.getLogger("giga")
 EXIT_CODES = {"completed": 0, "failed": 1, "bad_input": 2, "degraded": 3, "interrupted": 130}
 EXIT_INTERRUPTED = EXIT_CODES["interrupted"]  # Ctrl-C, as a shell reports SIGINT
 EXIT_TERMINATED = 143  # SIGTERM, as a shell reports it
+SPILL_DIR = "spill"  # depth of keyframes no longer in memory, removed when the run ends
 
 
 class Terminated(KeyboardInterrupt):
@@ -47,6 +49,7 @@ def run(cfg: DictConfig) -> dict:
     from giga.build import build_components, check_config, check_requirements, instantiate
     from giga.callbacks.journal import JournalCallback
     from giga.callbacks.progress import ProgressCallback
+    from giga.callbacks.resources import ResourceCallback
     from giga.eval.run_folder import claim_run_dir
     from giga.outputs import max_lost_fraction
     from giga.pipeline import Pipeline
@@ -57,6 +60,7 @@ def run(cfg: DictConfig) -> dict:
     check_config(cfg)
     max_lost_fraction(cfg)  # a bad value fails now, not after the run
     dataset = instantiate(cfg.data, "data")
+    keyframes = _keyframe_store(cfg, dataset, run_dir)
     components, fallbacks = build_components(cfg, choices, _recompose(hydra_cfg), dataset)
     callbacks, claim = [], None
     previous_sigterm = signal.signal(signal.SIGTERM, _terminate)
@@ -65,7 +69,8 @@ def run(cfg: DictConfig) -> dict:
         claim = claim_run_dir(run_dir)
         _seed(cfg.seed)
         callbacks = [ProgressCallback(len(dataset), cfg.output.progress),
-                     JournalCallback(run_dir, getattr(dataset, "intrinsics", None))]
+                     JournalCallback(run_dir, getattr(dataset, "intrinsics", None)),
+                     ResourceCallback(run_dir, cfg.output.get("resources_every", 100))]
         if cfg.get("logger"):
             callbacks.append(instantiate(cfg.logger, "logger", dir=str(run_dir)))
         pipeline = Pipeline(components, callbacks, cfg.mapping.window_recent, cfg.mapping.window_random, cfg.seed,
@@ -73,7 +78,7 @@ def run(cfg: DictConfig) -> dict:
         log.info("giga: %d frames of %s -> %s", len(dataset), choices.get("data"), run_dir)
         for f in fallbacks:
             log.warning("FALLBACK %s=%s -> %s=%s: %s", f.group, f.requested, f.group, f.used, f.reason)
-        result = pipeline.run(dataset)
+        result = pipeline.run(dataset, keyframes)
         metrics = _write_outputs(run_dir, result, dataset, components, fallbacks, cfg)
         for cb in pipeline.callbacks:  # those still on: one that failed during the run was switched off
             _quietly(cb.on_metrics, metrics)
@@ -83,6 +88,7 @@ def run(cfg: DictConfig) -> dict:
         components.close()
         if hasattr(dataset, "close"):
             dataset.close()
+        shutil.rmtree(run_dir / SPILL_DIR, ignore_errors=True)
         if claim is not None:
             claim.release()
         signal.signal(signal.SIGTERM, previous_sigterm)
@@ -105,6 +111,24 @@ def run(cfg: DictConfig) -> dict:
     if code:
         sys.exit(code)
     return metrics
+
+
+def _keyframe_store(cfg: DictConfig, dataset, run_dir: Path):
+    """The run's keyframes: all in memory, or (``memory.resident_keyframes``) the newest few, older
+    ones re-read from the dataset with their depth spilled under the run folder."""
+    from giga.errors import ConfigError
+    from giga.keyframe_store import KeyframeStore
+
+    resident = cfg.get("memory", {}).get("resident_keyframes")
+    if resident is None:
+        return KeyframeStore()
+    if not isinstance(resident, int) or resident < 1:
+        raise ConfigError(f"memory.resident_keyframes must be an integer >= 1 or null (all in memory), "
+                          f"got {resident!r}")
+    if not callable(getattr(dataset, "frame", None)):
+        log.warning("%s cannot re-read a frame by index: every keyframe stays in memory", type(dataset).__name__)
+        return KeyframeStore()
+    return KeyframeStore(dataset.frame, run_dir / SPILL_DIR, resident)
 
 
 def _write_outputs(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dict:

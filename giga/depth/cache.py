@@ -57,7 +57,7 @@ class DepthCache:
             return None
         try:
             with np.load(path, allow_pickle=False) as data:
-                return _decode(data)
+                return decode_depth(data)
         except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
             log.warning("depth cache: ignoring unreadable %s (%s); recomputing it", path, exc)
             return None
@@ -70,7 +70,7 @@ class DepthCache:
             path.parent.mkdir(parents=True, exist_ok=True)
             with tempfile.NamedTemporaryFile(dir=path.parent, prefix=f".{key[:8]}", suffix=".tmp", delete=False) as f:
                 tmp = f.name
-                np.savez_compressed(f, **_encode(pred))
+                np.savez_compressed(f, **encode_depth(pred))
             os.replace(tmp, path)
         except OSError as exc:
             log.warning("depth cache: cannot write %s (%s)", path, exc)
@@ -85,7 +85,7 @@ class DepthCache:
         return pred
 
 
-def _encode(pred: DepthPrediction) -> dict[str, np.ndarray]:
+def encode_depth(pred: DepthPrediction) -> dict[str, np.ndarray]:
     arrays = {"depth": np.asarray(pred.depth, np.float32), "is_metric": np.asarray(pred.is_metric),
               "source": np.asarray(pred.source)}
     if pred.confidence is not None:
@@ -96,7 +96,7 @@ def _encode(pred: DepthPrediction) -> dict[str, np.ndarray]:
     return arrays
 
 
-def _decode(data) -> DepthPrediction:
+def decode_depth(data) -> DepthPrediction:
     depth = data["depth"]
     if depth.ndim != 2 or depth.dtype != np.float32:
         raise ValueError(f"depth entry is {depth.dtype} {depth.shape}, not a float32 [H, W] map")

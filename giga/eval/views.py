@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from giga.keyframe_store import OnDemand
 from giga.types import Camera, Frame
 
 NO_MAP = "no map in this run (map=none or renderer=none)"
@@ -80,10 +81,12 @@ def evaluate_views(map_, renderer, keyframes, keyframe_poses, heldout=(), render
     from giga.eval.image_metrics import lpips_or_reason
 
     lpips_fn, lpips_reason = lpips_or_reason() if use_lpips else (None, "disabled (eval.lpips=false)")
-    train = [(kf.frame, pose) for kf, pose in zip(keyframes, keyframe_poses, strict=True)]
+    if len(keyframes) != len(keyframe_poses):
+        raise ValueError(f"{len(keyframes)} keyframes but {len(keyframe_poses)} poses")
+    train = OnDemand(len(keyframes), lambda i: (keyframes[i].frame, keyframe_poses[i]))  # rebuilt one at a time
     with torch.no_grad():
         t = _score(train, map_, renderer, render_width, lpips_fn, save_dir, "train", max_saved)
-        n = _score(list(heldout), map_, renderer, render_width, lpips_fn, save_dir, "novel", max_saved)
+        n = _score(heldout, map_, renderer, render_width, lpips_fn, save_dir, "novel", max_saved)
     out = {
         "psnr": _mean(t["psnr"]), "ssim": _mean(t["ssim"]), "lpips": _mean(t["lpips"]),
         "psnr_novel": _mean(n["psnr"]), "ssim_novel": _mean(n["ssim"]), "lpips_novel": _mean(n["lpips"]),

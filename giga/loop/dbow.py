@@ -24,6 +24,7 @@ from giga.interfaces import LoopDetector
 from giga.loop.database import InvertedIndex
 from giga.loop.features import KeyframeFeatures, OrbSettings, extract_orb
 from giga.loop.nms import suppressed
+from giga.loop.structure import LoopView, loop_view
 from giga.loop.verify import Verification, VerifySettings, verify
 from giga.loop.vocabulary import BowVector, Vocabulary, l1_score
 from giga.loop.worker import BackgroundWorker
@@ -34,8 +35,11 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class _Entry:
-    keyframe: Keyframe
-    features: KeyframeFeatures
+    """A keyframe in the database: what retrieval and verification need, none of its pixels."""
+
+    id: int
+    pose: np.ndarray  # [4, 4] world_T_cam when it was added
+    view: LoopView
     bow: BowVector
 
 
@@ -105,7 +109,7 @@ class DBoWLoopDetector(LoopDetector):
         if kf.id != len(self._entries):
             raise ValueError(f"keyframes must arrive in order: expected {len(self._entries)}, got {kf.id}")
         features = extract_orb(kf.frame.image, self.orb)
-        entry = _Entry(kf, features, self.vocabulary.bow(features.descriptors))
+        entry = _Entry(kf.id, kf.pose, self._loop_view(kf, features), self.vocabulary.bow(features.descriptors))
         found = self._detect(entry)
         self._entries.append(entry)
         self.index.add(entry.bow)
@@ -113,7 +117,7 @@ class DBoWLoopDetector(LoopDetector):
 
     def candidates(self, entry: _Entry) -> list[tuple[int, float]]:
         """(match id, score) of the older keyframes that pass the score gates, best first."""
-        below = entry.keyframe.id - self.min_gap + 1
+        below = entry.id - self.min_gap + 1
         if below <= 0:
             return []
         prev = l1_score(entry.bow, self._entries[-1].bow) if self._entries else 0.0
@@ -121,7 +125,7 @@ class DBoWLoopDetector(LoopDetector):
         return [(m, s) for m, s in self.index.query(entry.bow, self.top_k, below=below) if s >= floor]
 
     def _detect(self, entry: _Entry) -> list[LoopCandidate]:
-        q = entry.keyframe.id
+        q = entry.id
         candidates = self.candidates(entry)
         streaks = {}
         for m, _ in candidates:
@@ -143,19 +147,20 @@ class DBoWLoopDetector(LoopDetector):
             log.debug("loop candidate %d -> %d rejected: %s", q, m, result.reason)
         return []
 
+    def _loop_view(self, kf: Keyframe, features: KeyframeFeatures) -> LoopView:
+        s = self.verify_settings
+        return loop_view(kf, features, s.orb, s.max_depth_m, s.edge_depth_ratio)
+
     def _verify(self, query: _Entry, match: _Entry) -> Verification:
-        return verify(query.keyframe, query.features, match.keyframe, match.features, self.verify_settings,
-                      baseline=self._spacing(match.keyframe.id))
+        return verify(query.view, match.view, self.verify_settings, baseline=self._spacing(match.id))
 
     def verify_pair(self, query: Keyframe, match: Keyframe) -> Verification:
         """Geometric verification of any two keyframes (not added to the database)."""
-        entries = [_Entry(kf, f, BowVector(np.zeros(0, np.int32), np.zeros(0)))
-                   for kf, f in ((query, extract_orb(query.frame.image, self.orb)),
-                                 (match, extract_orb(match.frame.image, self.orb)))]
-        return self._verify(*entries)
+        views = [self._loop_view(kf, extract_orb(kf.frame.image, self.orb)) for kf in (query, match)]
+        return verify(*views, self.verify_settings, baseline=self._spacing(match.id))
 
     def _spacing(self, kf_id: int, around: int = 5) -> float:
         """Median distance between consecutive keyframes near ``kf_id``: the essential-matrix baseline."""
-        poses = [e.keyframe.pose for e in self._entries[max(0, kf_id - around): kf_id + around + 1]]
+        poses = [e.pose for e in self._entries[max(0, kf_id - around): kf_id + around + 1]]
         steps = [np.linalg.norm(b[:3, 3] - a[:3, 3]) for a, b in zip(poses, poses[1:], strict=False)]
         return float(np.median(steps)) if steps else 1.0

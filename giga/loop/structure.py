@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from giga.loop.features import KeyframeFeatures, OrbSettings, describe_orb
-from giga.types import Keyframe
+from giga.types import Intrinsics, Keyframe
 
 EDGE_DEPTH_RATIO = 0.05  # a keypoint whose 3x3 depth neighbourhood spans more than this (relative) is on an edge
 
@@ -24,6 +24,21 @@ class Structure:
     points: np.ndarray  # [N, 3] in the keyframe's camera frame
     is_metric: bool
     source: str  # "depth" | "landmarks"
+
+
+@dataclass(frozen=True)
+class LoopView:
+    """What verification needs of a keyframe, made once when it is added: the loop database keeps
+    this for every keyframe instead of its pixels."""
+
+    intrinsics: Intrinsics
+    features: KeyframeFeatures  # all of its ORB features
+    structure: Structure | None  # those with a 3D point; None without depth or landmarks
+
+
+def loop_view(kf: Keyframe, features: KeyframeFeatures, orb: OrbSettings, max_depth: float,
+              edge_ratio: float = EDGE_DEPTH_RATIO) -> LoopView:
+    return LoopView(kf.frame.intrinsics, features, keyframe_structure(kf, features, orb, max_depth, edge_ratio))
 
 
 def keyframe_structure(kf: Keyframe, features: KeyframeFeatures, orb: OrbSettings, max_depth: float,

@@ -32,9 +32,8 @@ import numpy as np
 
 from giga.geometry import hat, inverse, make_pose
 from giga.loop.features import KeyframeFeatures, OrbSettings
-from giga.loop.structure import EDGE_DEPTH_RATIO, Structure, keyframe_structure
+from giga.loop.structure import EDGE_DEPTH_RATIO, LoopView, Structure
 from giga.tracking.features.opencv import hamming, ratio_mutual_matches
-from giga.types import Keyframe
 
 MIN_SCALE_POINTS = 5
 
@@ -87,20 +86,19 @@ def _gate(n_inliers: int, n_tried: int, s: VerifySettings) -> Verification | Non
     return None
 
 
-def verify(q_kf: Keyframe, q: KeyframeFeatures, m_kf: Keyframe, m: KeyframeFeatures,
-           settings: VerifySettings = VerifySettings(), baseline: float = 1.0) -> Verification:
-    """Check that ``q_kf`` sees the place of ``m_kf``; on success give ``match_T_query``."""
-    s = settings
-    m_struct = keyframe_structure(m_kf, m, s.orb, s.max_depth_m, s.edge_depth_ratio)
+def verify(query: LoopView, match: LoopView, settings: VerifySettings = VerifySettings(),
+           baseline: float = 1.0) -> Verification:
+    """Check that keyframe ``query`` sees the place of keyframe ``match``; on success give ``match_T_query``."""
+    s, q, m_struct = settings, query.features, match.structure
     if m_struct is None:
-        return _essential(q_kf, q, m_kf, m, s, baseline)
+        return _essential(query, match, s, baseline)
     pairs = _match(q, m_struct.features, s.match_ratio)
     if len(pairs) < s.min_inliers:
         return Verification(False, f"{len(pairs)} matches to the {m_struct.source} < {s.min_inliers}",
                             matches=len(pairs))
     obj = m_struct.points[pairs[:, 1]]
     img = q.keypoints[pairs[:, 0]].astype(np.float64)
-    K = q_kf.frame.intrinsics.K
+    K = query.intrinsics.K
     ok, rvec, tvec, inl = cv2.solvePnPRansac(obj, img, K, None, iterationsCount=s.ransac_iterations,
                                              reprojectionError=s.ransac_threshold_px, confidence=0.999,
                                              flags=cv2.SOLVEPNP_EPNP)
@@ -118,7 +116,7 @@ def verify(q_kf: Keyframe, q: KeyframeFeatures, m_kf: Keyframe, m: KeyframeFeatu
         return Verification(False, f"pose not determined: rotation 1-sigma {rot_std:.2f} deg > "
                             f"{s.max_rotation_std_deg} ({len(inl)} inliers)", inliers=len(inl), matches=len(pairs))
     match_T_query = inverse(query_T_match)
-    match_T_query[:3, :3] *= _relative_scale(q_kf, q, m_struct, query_T_match, s)
+    match_T_query[:3, :3] *= _relative_scale(query, m_struct, query_T_match, s)
     pixels = (q.keypoints[pairs[inl, 0]], m_struct.features.keypoints[pairs[inl, 1]])
     return Verification(True, f"pnp ({m_struct.source})", match_T_query, len(inl), len(pairs), pixels)
 
@@ -153,10 +151,9 @@ def _reprojection_error(query_T_match: np.ndarray, obj: np.ndarray, img: np.ndar
     return np.where(cam[:, 2] > 0, err, np.inf)
 
 
-def _relative_scale(q_kf: Keyframe, q: KeyframeFeatures, m_struct: Structure, query_T_match: np.ndarray,
-                    s: VerifySettings) -> float:
+def _relative_scale(query: LoopView, m_struct: Structure, query_T_match: np.ndarray, s: VerifySettings) -> float:
     """Sim(3) scale of match_T_query: 1 between metric keyframes, else median(predicted / own) query depth."""
-    q_struct = keyframe_structure(q_kf, q, s.orb, s.max_depth_m, s.edge_depth_ratio)
+    q_struct = query.structure
     if q_struct is None or (q_struct.is_metric and m_struct.is_metric):
         return 1.0
     pairs = _match(q_struct.features, m_struct.features, s.match_ratio)  # 3D-3D correspondences
@@ -164,19 +161,19 @@ def _relative_scale(q_kf: Keyframe, q: KeyframeFeatures, m_struct: Structure, qu
         return 1.0
     predicted = m_struct.points[pairs[:, 1]] @ query_T_match[:3, :3].T + query_T_match[:3, 3]
     err = _reprojection_error(query_T_match, m_struct.points[pairs[:, 1]],
-                              q_struct.features.keypoints[pairs[:, 0]].astype(np.float64), q_kf.frame.intrinsics.K)
+                              q_struct.features.keypoints[pairs[:, 0]].astype(np.float64), query.intrinsics.K)
     good = err <= s.ransac_threshold_px  # the pose agrees that these are the same point
     if good.sum() < MIN_SCALE_POINTS:
         return 1.0
     return float(np.median(predicted[good, 2] / q_struct.points[pairs[good, 0], 2]))
 
 
-def _essential(q_kf: Keyframe, q: KeyframeFeatures, m_kf: Keyframe, m: KeyframeFeatures, s: VerifySettings,
-               baseline: float) -> Verification:
+def _essential(query: LoopView, match: LoopView, s: VerifySettings, baseline: float) -> Verification:
+    q, m = query.features, match.features
     pairs = _match(q, m, s.match_ratio)
     if len(pairs) < s.min_inliers:
         return Verification(False, f"{len(pairs)} matches < {s.min_inliers}", matches=len(pairs))
-    Kq, Km = q_kf.frame.intrinsics, m_kf.frame.intrinsics
+    Kq, Km = query.intrinsics, match.intrinsics
     xq = cv2.undistortPoints(q.keypoints[pairs[:, 0]].reshape(-1, 1, 2).astype(np.float64), Kq.K, None)[:, 0]
     xm = cv2.undistortPoints(m.keypoints[pairs[:, 1]].reshape(-1, 1, 2).astype(np.float64), Km.K, None)[:, 0]
     threshold = s.ransac_threshold_px / np.sqrt(Kq.fx * Kq.fy)  # normalised image units

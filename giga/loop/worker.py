@@ -16,16 +16,18 @@ _STOP = object()
 
 
 class BackgroundWorker:
-    def __init__(self, job: Callable[[Any], list], name: str = "giga-loop"):
+    def __init__(self, job: Callable[[Any], list], name: str = "giga-loop", max_pending: int = 8):
         self._job, self._name = job, name
-        self._queue: queue.Queue = queue.Queue()
+        # bounded: a caller far ahead of the job waits, rather than queueing whole keyframes without end
+        self._queue: queue.Queue = queue.Queue(maxsize=max_pending)
         self._done: list = []
         self._lock = threading.Lock()
         self._error: BaseException | None = None
         self._thread: threading.Thread | None = None
 
     def submit(self, item: Any) -> list:
-        """Queue ``item``; return the results finished before it was queued (never its own: deterministic)."""
+        """Queue ``item`` (waiting while ``max_pending`` are queued); return the results finished
+        before it was queued (never its own)."""
         self._raise()
         if self._thread is None:
             self._thread = threading.Thread(target=self._run, name=self._name, daemon=True)

@@ -306,14 +306,17 @@ class HashLoDMap(MapRepresentation):
     def refine(self, keyframes: Sequence[Keyframe], renderer: Renderer) -> dict[str, Any]:
         """Final colour refinement (the reference's, after the sequence): ``refine_iterations`` steps,
         one random keyframe of ``keyframes`` each, 0.8 L1 + 0.2 (1 - SSIM) + 0.05 scale volume."""
-        views = [self._views.view(self.keyframes.register(kf)) for kf in keyframes]
         iterations = self.refine_iterations
-        if not len(self.positions) or not views or not iterations:
+        if not len(self.positions) or not len(keyframes) or not iterations:
             return {}
         rng = np.random.default_rng([self.seed, self.params.n_steps])
+
+        def batch(i: int) -> list[View]:  # one keyframe at a time: a long run's keyframes never all in memory
+            return [self._views.view(self.keyframes.register(keyframes[int(rng.integers(len(keyframes)))]))]
+
         with torch_threads(self.threads):
-            return fit(lambda i: [views[rng.integers(len(views))]], self._decode_view, self._refine_loss, renderer,
-                       self.params, iterations, self._decay_offset_lr)
+            return fit(batch, self._decode_view, self._refine_loss, renderer, self.params, iterations,
+                       self._decay_offset_lr)
 
     # -- loop closure ------------------------------------------------------------------------------
     def apply_pose_updates(self, updates: PoseUpdates) -> None:

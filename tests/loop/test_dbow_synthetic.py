@@ -80,7 +80,7 @@ def test_wrong_candidate_leaves_the_trajectory_and_the_map_as_they_were(vocab, s
 
     class WrongPairDetector(DBoWLoopDetector):  # the real detector, asked about one wrong pair
         def candidates(self, entry):
-            return [(0, 1.0)] if entry.keyframe.id >= 12 else []
+            return [(0, 1.0)] if entry.id >= 12 else []
 
     detector = WrongPairDetector(min_gap=1, consecutive_hits=1, asynchronous=False)
     runs, maps = [], []
@@ -199,3 +199,20 @@ def test_every_accepted_pose_near_the_revisit_is_accurate(vocab, street_keyframe
     assert len(accepted) >= 5 and rejected_as_undetermined >= 10  # the gate is exercised both ways
     worst_m, worst_deg = np.max(accepted, axis=0)
     assert worst_m < 0.3 and worst_deg < 1.0, f"worst accepted pose {worst_m:.2f} m, {worst_deg:.2f} deg"
+
+
+def test_the_database_keeps_no_pixels_of_its_keyframes(vocab, street_keyframes):
+    import gc
+    import weakref
+
+    detector = DBoWLoopDetector(asynchronous=False, min_gap=GAP)
+    images = []
+    for kf in street_keyframes[:12]:
+        copy = replace(kf, frame=replace(kf.frame, image=kf.frame.image.copy()),
+                       depth=replace(kf.depth, depth=kf.depth.depth.copy()))
+        images += [weakref.ref(copy.frame.image), weakref.ref(copy.depth.depth)]
+        detector.add_keyframe(copy)
+        del copy
+    gc.collect()
+    assert all(ref() is None for ref in images), "the loop database holds keyframe images or depth maps"
+    assert len(detector._entries) == 12 and detector._entries[5].view.structure is not None

@@ -39,3 +39,20 @@ def test_a_failure_in_the_thread_is_raised_in_the_caller():
         worker.submit(3)
         worker.drain()
     worker.close()
+
+
+def test_a_caller_far_ahead_waits_for_the_job():
+    gate = threading.Event()
+    worker = BackgroundWorker(lambda item: gate.wait(5) and [item], max_pending=2)
+    worker.submit(1)  # taken by the thread, which waits at the gate
+    threading.Event().wait(0.1)
+    worker.submit(2)
+    worker.submit(3)  # two queued: the limit
+    fourth = threading.Thread(target=worker.submit, args=(4,))
+    fourth.start()
+    fourth.join(0.3)
+    assert fourth.is_alive(), "a fourth keyframe was queued beyond max_pending"
+    gate.set()
+    fourth.join(5)
+    assert not fourth.is_alive() and worker.drain() == [1, 2, 3, 4]
+    worker.close()

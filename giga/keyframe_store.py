@@ -1,0 +1,123 @@
+"""The run's keyframes, with the pixels of only the newest few in memory.
+
+A long drive makes thousands of keyframes, and a whole keyframe (its image, its ground-truth depth
+and a network's depth and confidence) is megabytes: kept whole, they outgrow any machine. The store
+keeps every keyframe's pose, track and frame metadata, and the pixels of the newest ``resident``.
+An older keyframe asked for again is rebuilt: its frame re-read from the dataset (``load_frame``)
+and its depth prediction, which no dataset can give back, from the file it was spilled to when it
+left memory (float32, exactly what was predicted). Held-out views are frame indices, re-read the
+same way. Without ``load_frame`` (frames given as a list) everything stays in memory.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from giga.atomic import replacing
+from giga.depth.cache import decode_depth, encode_depth
+from giga.types import Frame, Keyframe
+
+_NO_PIXELS = np.zeros((0, 0, 3), np.uint8)
+
+
+class KeyframeStore(Sequence[Keyframe]):
+    """A sequence of whole keyframes, most of them rebuilt on demand."""
+
+    def __init__(self, load_frame: Callable[[int], Frame | None] | None = None, spill_dir: str | Path | None = None,
+                 resident: int | None = None):
+        if resident is not None and (resident < 1 or load_frame is None or spill_dir is None):
+            raise ValueError("a bounded keyframe store needs resident >= 1, a frame loader and a spill folder")
+        self.load_frame, self.resident = load_frame, resident
+        self.spill_dir = None if spill_dir is None else Path(spill_dir)
+        self._keyframes: list[Keyframe] = []
+        self._slim: dict[int, bool] = {}  # keyframes whose pixels are not in memory: id -> depth spilled
+        self._views: dict[int, Frame] = {}  # held-out frames by index, kept only without a loader
+
+    # -- keyframes ------------------------------------------------------------------------------
+    def append(self, kf: Keyframe) -> None:
+        if kf.id != len(self._keyframes):
+            raise ValueError(f"keyframes must arrive in order: expected {len(self._keyframes)}, got {kf.id}")
+        self._keyframes.append(kf)
+        if self.resident is not None and len(self._keyframes) > self.resident:
+            self._slim_down(len(self._keyframes) - self.resident - 1)
+
+    def __len__(self) -> int:
+        return len(self._keyframes)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        kf = self._keyframes[i]
+        return self._rebuilt(kf) if kf.id in self._slim else kf
+
+    def __iter__(self) -> Iterator[Keyframe]:
+        return (self[i] for i in range(len(self)))
+
+    def frame_index(self, i: int) -> int:
+        """The frame index of keyframe ``i``, without rebuilding it."""
+        return self._keyframes[i].frame.index
+
+    @property
+    def n_resident(self) -> int:
+        return len(self._keyframes) - len(self._slim)
+
+    def _slim_down(self, i: int) -> None:
+        kf = self._keyframes[i]
+        if kf.id in self._slim:
+            return
+        if kf.depth is not None:
+            self.spill_dir.mkdir(parents=True, exist_ok=True)
+            with replacing(self._spill_path(kf.id)) as tmp, open(tmp, "wb") as f:
+                np.savez(f, **encode_depth(kf.depth))
+        self._keyframes[i] = replace(kf, frame=replace(kf.frame, image=_NO_PIXELS, gt_depth=None), depth=None)
+        self._slim[kf.id] = kf.depth is not None
+
+    def _rebuilt(self, slim: Keyframe) -> Keyframe:
+        frame = self._reload(slim.frame.index, f"keyframe {slim.id}")
+        depth = None
+        if self._slim[slim.id]:
+            with np.load(self._spill_path(slim.id), allow_pickle=False) as data:
+                depth = decode_depth(data)
+        return replace(slim, frame=frame, depth=depth)
+
+    def _spill_path(self, kf_id: int) -> Path:
+        return self.spill_dir / f"keyframe_{kf_id:06d}.npz"
+
+    # -- held-out views -------------------------------------------------------------------------
+    def keep_view(self, frame: Frame) -> None:
+        """Remember ``frame`` as a held-out view: its index, or the frame itself without a loader."""
+        if self.load_frame is None:
+            self._views[frame.index] = frame
+
+    def view(self, index: int) -> Frame:
+        """The held-out frame ``index``, as it was seen."""
+        return self._views[index] if self.load_frame is None else self._reload(index, "held-out view")
+
+    def _reload(self, index: int, what: str) -> Frame:
+        frame = self.load_frame(index)
+        if frame is None or frame.index != index:
+            raise RuntimeError(f"cannot re-read frame {index} ({what}) from the dataset: were its files moved "
+                               "or deleted during the run?")
+        return frame
+
+
+class OnDemand(Sequence):
+    """``n`` items made by ``make(i)`` each time one is asked for: a sequence of rebuilt keyframes
+    or views that never holds them all at once."""
+
+    def __init__(self, n: int, make: Callable[[int], object]):
+        self._n, self._make = n, make
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(self._n))]
+        if not -self._n <= i < self._n:
+            raise IndexError(i)
+        return self._make(i % self._n)
