@@ -126,3 +126,19 @@ def test_a_folder_that_cannot_take_the_outputs_is_one_sentence(tmp_path, monkeyp
     with pytest.raises(OutputError, match=r"cannot write the outputs to .* \(No space left on device\): free space"):
         _write_outputs(tmp_path, RunResult(), None, None, [], None)
     assert exit_code("failed") == 1
+
+
+def test_sigterm_while_the_outputs_are_written_lets_them_finish_and_a_second_stops(caplog):
+    from giga.cli.main import Terminated, _outputs_first
+
+    before, written = signal.getsignal(signal.SIGTERM), []
+    with _outputs_first():
+        os.kill(os.getpid(), signal.SIGTERM)
+        written.append("metrics.json")  # the writing goes on after the signal
+    assert written == ["metrics.json"] and "finishing them first" in caplog.text
+    with pytest.raises(Terminated), _outputs_first():
+        os.kill(os.getpid(), signal.SIGTERM)
+        os.kill(os.getpid(), signal.SIGTERM)
+        written.append("never")
+    assert written == ["metrics.json"]
+    assert signal.getsignal(signal.SIGTERM) is before  # what was there before is back

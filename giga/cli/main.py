@@ -12,10 +12,12 @@ the sweep: its metrics.json says so.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import shutil
 import signal
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 from omegaconf import DictConfig
@@ -34,6 +36,22 @@ class Terminated(KeyboardInterrupt):
 
 def _terminate(signum, frame) -> None:
     raise Terminated("SIGTERM")
+
+
+@contextlib.contextmanager
+def _outputs_first() -> Iterator[None]:
+    """A SIGTERM while the outputs are written lets them finish (the frames are done; what is left is
+    writing them down); a second one stops at once, as the first does during the run."""
+
+    def finish(signum, frame) -> None:
+        log.warning("SIGTERM while the outputs are written: finishing them first (another SIGTERM stops now)")
+        signal.signal(signal.SIGTERM, _terminate)
+
+    previous = signal.signal(signal.SIGTERM, finish)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def exit_code(status: str) -> int:
@@ -79,7 +97,8 @@ def run(cfg: DictConfig) -> dict:
         for f in fallbacks:
             log.warning("FALLBACK %s=%s -> %s=%s: %s", f.group, f.requested, f.group, f.used, f.reason)
         result = pipeline.run(dataset, keyframes)
-        metrics = _write_outputs(run_dir, result, dataset, components, fallbacks, cfg)
+        with _outputs_first():
+            metrics = _write_outputs(run_dir, result, dataset, components, fallbacks, cfg)
         for cb in pipeline.callbacks:  # those still on: one that failed during the run was switched off
             _quietly(cb.on_metrics, metrics)
     finally:
