@@ -67,8 +67,6 @@ class KeyframeStore(Sequence[Keyframe]):
 
     def _slim_down(self, i: int) -> None:
         kf = self._keyframes[i]
-        if kf.id in self._slim:
-            return
         if kf.depth is not None:
             self.spill_dir.mkdir(parents=True, exist_ok=True)
             with replacing(self._spill_path(kf.id)) as tmp, open(tmp, "wb") as f:

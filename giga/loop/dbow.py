@@ -24,7 +24,7 @@ from giga.interfaces import LoopDetector
 from giga.loop.database import InvertedIndex
 from giga.loop.features import KeyframeFeatures, OrbSettings, extract_orb
 from giga.loop.nms import suppressed
-from giga.loop.structure import LoopView, loop_view
+from giga.loop.structure import LoopView, keyframe_structure
 from giga.loop.verify import Verification, VerifySettings, verify
 from giga.loop.vocabulary import BowVector, Vocabulary, l1_score
 from giga.loop.worker import BackgroundWorker
@@ -149,7 +149,8 @@ class DBoWLoopDetector(LoopDetector):
 
     def _loop_view(self, kf: Keyframe, features: KeyframeFeatures) -> LoopView:
         s = self.verify_settings
-        return loop_view(kf, features, s.orb, s.max_depth_m, s.edge_depth_ratio)
+        return LoopView(kf.frame.intrinsics, features,
+                        keyframe_structure(kf, features, s.orb, s.max_depth_m, s.edge_depth_ratio))
 
     def _verify(self, query: _Entry, match: _Entry) -> Verification:
         return verify(query.view, match.view, self.verify_settings, baseline=self._spacing(match.id))

@@ -36,11 +36,6 @@ class LoopView:
     structure: Structure | None  # those with a 3D point; None without depth or landmarks
 
 
-def loop_view(kf: Keyframe, features: KeyframeFeatures, orb: OrbSettings, max_depth: float,
-              edge_ratio: float = EDGE_DEPTH_RATIO) -> LoopView:
-    return LoopView(kf.frame.intrinsics, features, keyframe_structure(kf, features, orb, max_depth, edge_ratio))
-
-
 def keyframe_structure(kf: Keyframe, features: KeyframeFeatures, orb: OrbSettings, max_depth: float,
                        edge_ratio: float = EDGE_DEPTH_RATIO) -> Structure | None:
     """The 3D points ``kf`` offers (depth-map values up to ``max_depth``, off depth edges), or None."""
