@@ -18,6 +18,13 @@ mapping:
   window_recent: 4   # recent keyframes optimised with each new keyframe
   window_random: 2   # plus this many random past keyframes
 
+resume: null       # a run folder: continue that run from its checkpoint (`giga resume=outputs/...`)
+
+checkpoint:
+  # Every this many keyframes the run's whole state goes to <run dir>/checkpoint.pt (removed when
+  # the run completes), for `giga resume=RUN_DIR` after a crash. 0: none.
+  every_keyframes: 25
+
 memory:
   # Keyframes whose image and depth stay in memory; older ones are re-read from the dataset (their
   # depth from <run dir>/spill) when mapping, refinement or evaluation asks for them. null: all kept.
@@ -38,7 +45,7 @@ eval:
 
 hydra:
   run:
-    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    dir: ${giga_fresh_dir:outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}}  # -1, -2, ... when the second is taken
   sweep:
     dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
     subdir: ${hydra.job.num}

@@ -7,7 +7,10 @@ orchestrator (``giga.pipeline``) calls them in one direction per frame and passe
 built-in or third party, should pass.
 
 Constructors must be cheap and side-effect free apart from loading what the component needs
-(weights, vocabularies). A component that cannot run on this machine raises
+(weights, vocabularies). A tracker, map, loop detector or backend that can be continued from a
+checkpoint (``giga resume=RUN_DIR``) is also ``giga.checkpoint.Stateful``, naming what changes as
+it runs; without it a run keeps no checkpoints. Depth models and renderers keep nothing between
+calls. A component that cannot run on this machine raises
 ``giga.errors.ComponentUnavailable`` from its constructor, naming a fallback option when one exists.
 """
 

@@ -67,12 +67,17 @@ class KeyframeStore(Sequence[Keyframe]):
 
     def _slim_down(self, i: int) -> None:
         kf = self._keyframes[i]
+        if kf.id in self._slim:  # already (a resumed run's keyframes all start slim)
+            return
+        self._spill(kf)
+        self._keyframes[i] = _without_pixels(kf)
+        self._slim[kf.id] = kf.depth is not None
+
+    def _spill(self, kf: Keyframe) -> None:
         if kf.depth is not None:
             self.spill_dir.mkdir(parents=True, exist_ok=True)
             with replacing(self._spill_path(kf.id)) as tmp, open(tmp, "wb") as f:
                 np.savez(f, **encode_depth(kf.depth))
-        self._keyframes[i] = replace(kf, frame=replace(kf.frame, image=_NO_PIXELS, gt_depth=None), depth=None)
-        self._slim[kf.id] = kf.depth is not None
 
     def _rebuilt(self, slim: Keyframe) -> Keyframe:
         frame = self._reload(slim.frame.index, f"keyframe {slim.id}")
@@ -84,6 +89,25 @@ class KeyframeStore(Sequence[Keyframe]):
 
     def _spill_path(self, kf_id: int) -> Path:
         return self.spill_dir / f"keyframe_{kf_id:06d}.npz"
+
+    # -- checkpoints ------------------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        """Every keyframe, without the pixels that can be rebuilt: with a loader, the newest ones'
+        depth is spilled now, so that a resumed run rebuilds them all; without one, whole."""
+        if self.load_frame is None:
+            return {"keyframes": list(self._keyframes), "slim": dict(self._slim), "views": dict(self._views)}
+        slim = dict(self._slim)
+        for kf in self._keyframes:
+            if kf.id not in slim:
+                self._spill(kf)
+                slim[kf.id] = kf.depth is not None
+        return {"keyframes": [_without_pixels(kf) if kf.id not in self._slim else kf for kf in self._keyframes],
+                "slim": slim, "views": {}}
+
+    def load_state_dict(self, state: dict) -> None:
+        if state["slim"] and self.load_frame is None:
+            raise ValueError("the checkpoint's keyframes are re-read from the dataset, and this store has no loader")
+        self._keyframes, self._slim, self._views = list(state["keyframes"]), dict(state["slim"]), dict(state["views"])
 
     # -- held-out views -------------------------------------------------------------------------
     def keep_view(self, frame: Frame) -> None:
@@ -101,6 +125,10 @@ class KeyframeStore(Sequence[Keyframe]):
             raise RuntimeError(f"cannot re-read frame {index} ({what}) from the dataset: were its files moved "
                                "or deleted during the run?")
         return frame
+
+
+def _without_pixels(kf: Keyframe) -> Keyframe:
+    return replace(kf, frame=replace(kf.frame, image=_NO_PIXELS, gt_depth=None), depth=None)
 
 
 class OnDemand(Sequence):

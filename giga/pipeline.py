@@ -9,12 +9,15 @@
     end of sequence: loop.drain (loops verified in the background) -> backend.add_loop, backend.optimize;
       map.refine(every keyframe, renderer) (the final colour refinement, where the map has one)
       callbacks see every record, keyframe, loop and update
+    every ``checkpoint.every_keyframes`` keyframes: the state of the run and of every component on disk
+
 
 The pipeline owns the keyframes and the poses. A frame's pose is stored relative to its reference
 keyframe, so when the backend moves keyframes every frame follows its own. Components never see
 each other. A pose the tracker gets wrong (non-finite, or a rotation that is not one) is replaced by
 a constant-velocity prediction and the frame flagged lost; a failure mid-sequence stops the loop but
-returns what was computed, for the caller to write out.
+returns what was computed, for the caller to write out. A run continued from a checkpoint
+(``run(..., resume=state)``) goes on from the frame after it as the uninterrupted run would.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import random
+import sys
 import time
 import traceback
 from collections.abc import Iterator, Sequence
@@ -31,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from giga.callbacks.base import Callback
+from giga.checkpoint import CheckpointError, CheckpointPlan, Stateful, save_checkpoint
 from giga.geometry import inverse, is_finite_pose, pose_problem, project_to_se3, relative, se3_exp, se3_log
 from giga.interfaces import Backend, DepthModel, LoopDetector, MapRepresentation, Renderer, Tracker
 from giga.keyframe_store import KeyframeStore, OnDemand
@@ -150,6 +155,7 @@ class Pipeline:
         window_random: int = 2,
         seed: int = 0,
         heldout_every: int = 0,
+        checkpoint: CheckpointPlan | None = None,
     ):
         if window_recent < 1 or window_random < 0:
             raise ValueError("mapping.window_recent must be >= 1 and mapping.window_random >= 0")
@@ -161,13 +167,30 @@ class Pipeline:
         self.window_recent = window_recent
         self.window_random = window_random
         self.rng = random.Random(seed)
+        self.checkpoint = checkpoint if checkpoint is not None and self._can_checkpoint() else None
 
-    def run(self, frames, keyframes: KeyframeStore | None = None) -> RunResult:
+    def _can_checkpoint(self) -> bool:
+        for group, component in self.c.items():
+            if group in self._STATELESS or component is None or isinstance(component, Stateful):
+                continue
+            log.warning("no checkpoints in this run: %s=%s cannot save its state (it is not giga.checkpoint.Stateful)",
+                        group, component.describe())
+            return False
+        return True
+
+    _STATELESS = ("depth", "renderer")  # by contract they keep nothing between calls
+    _RESULT_STATE = ("frames", "keyframe_poses", "loops", "map_stats", "heldout", "stage_s", "wall_s")
+
+    def run(self, frames, keyframes: KeyframeStore | None = None, resume: dict | None = None) -> RunResult:
         """Process every frame of ``frames`` (any iterable of ``Frame``), keeping the keyframes in
-        ``keyframes`` (a store that re-reads old keyframes from the dataset; default: all in memory)."""
+        ``keyframes`` (a store that re-reads old keyframes from the dataset; default: all in memory).
+        With ``resume`` (a loaded checkpoint), the run goes on from it: ``frames`` then start at the
+        checkpoint's ``next_index``."""
         result = RunResult(keyframes=keyframes if keyframes is not None else KeyframeStore())
         self._non_keyframes = 0
-        start = time.perf_counter()
+        if resume is not None:
+            self._restore(resume, result)
+        self._started = time.perf_counter() - result.wall_s  # a resumed run's clock goes on
         self._emit("on_run_start", result)
         try:
             for frame in frames:
@@ -184,7 +207,7 @@ class Pipeline:
             result.interrupted = not isinstance(exc, Exception)  # Ctrl-C: the caller exits 130
             log.error("run stopped after %d frames: %s", len(result.frames), result.error)
         finally:
-            result.wall_s = time.perf_counter() - start
+            result.wall_s = time.perf_counter() - self._started
             self._emit("on_run_end", result)
         return result
 
@@ -232,6 +255,8 @@ class Pipeline:
         if is_keyframe:
             self._keyframe(result.keyframes[-1], result)
         self._emit("on_frame", result, record)
+        if is_keyframe and self.checkpoint is not None and len(result.keyframes) % self.checkpoint.every_keyframes == 0:
+            self._save_checkpoint(result, next_index=frame.index + 1)
 
     def _bridge_lost_frames(self, result: RunResult) -> None:
         """Re-place the lost frames just before this tracked one on the geodesic between the tracked
@@ -383,6 +408,50 @@ class Pipeline:
         picked = self.rng.sample(older, min(self.window_random, len(older)))
         return [result.posed_keyframe(i) for i in sorted(picked) + recent]
 
+    # -- checkpoints -----------------------------------------------------------------------------
+    def state(self, result: RunResult, next_index: int) -> dict:
+        """Everything needed to go on from frame ``next_index`` as if the run had not stopped."""
+        result.wall_s = time.perf_counter() - self._started
+        return {
+            "next_index": next_index,
+            "meta": dict(self.checkpoint.meta) if self.checkpoint is not None else {},
+            "pipeline": {"non_keyframes": self._non_keyframes, "rng": self.rng},
+            "result": {name: getattr(result, name) for name in self._RESULT_STATE},
+            "keyframes": result.keyframes.state_dict(),
+            "components": {group: c.state_dict() for group, c in self.c.items() if isinstance(c, Stateful)},
+            "global_rng": _global_rng_state(),
+        }
+
+    def _save_checkpoint(self, result: RunResult, next_index: int) -> None:
+        """Like a callback, a checkpoint that cannot be written (a full disk) only switches checkpoints
+        off: the run goes on, and the last checkpoint written stays whole."""
+        try:
+            with _timed(result, "checkpoint"):
+                save_checkpoint(self.checkpoint.path, self.state(result, next_index))
+        except Exception as exc:
+            message = f"checkpoint {self.checkpoint.path} failed ({type(exc).__name__}: {exc}); "
+            message += "checkpoints switched off"
+            log.error("%s", message)
+            result.callback_errors.append(message)
+            self.checkpoint = None
+
+    def _restore(self, state: dict, result: RunResult) -> None:
+        for group, component in self.c.items():
+            if not isinstance(component, Stateful):
+                continue
+            if group not in state["components"]:
+                raise CheckpointError(f"the checkpoint holds no {group} (it was written without one): resume with "
+                                      "the config that wrote it")
+            component.load_state_dict(state["components"][group])
+        result.keyframes.load_state_dict(state["keyframes"])
+        for name in self._RESULT_STATE:
+            setattr(result, name, state["result"][name])
+        self._non_keyframes, self.rng = state["pipeline"]["non_keyframes"], state["pipeline"]["rng"]
+        _set_global_rng_state(state["global_rng"])
+        if self.c.map is not None and self.c.renderer is not None:
+            # A map is handed the renderer by optimize, and its next insert needs it.
+            self.c.map.optimize([], self.c.renderer)
+
     def _emit(self, event: str, *args) -> None:
         """Call ``event`` on every callback. A callback that raises is switched off, with one line in the
         log and in ``result.callback_errors``: watching a run (a full disk under frames.jsonl, a
@@ -405,3 +474,20 @@ def _timed(result: RunResult, stage: str) -> Iterator[None]:
         yield
     finally:
         result.stage_s[stage] = result.stage_s.get(stage, 0.0) + time.perf_counter() - start
+
+
+def _global_rng_state() -> dict:
+    state = {"python": random.getstate(), "numpy": np.random.get_state()}
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        state["torch"] = torch.get_rng_state()
+    return state
+
+
+def _set_global_rng_state(state: dict) -> None:
+    random.setstate(state["python"])
+    np.random.set_state(state["numpy"])
+    if "torch" in state:
+        import torch
+
+        torch.set_rng_state(state["torch"])

@@ -100,7 +100,9 @@ def test_a_file_size_limit_switches_the_journal_off_without_a_traceback(tmp_path
     assert no_traceback(proc.stdout, proc.stderr)
     assert "JournalCallback.on_frame failed (OSError: [Errno 27] File too large); switched off" in proc.stdout
     metrics = read_metrics(run_dir)
-    assert metrics["n_frames"] == 51 and len(metrics["callback_errors"]) == 1
+    journal, *others = metrics["callback_errors"]
+    assert metrics["n_frames"] == 51 and journal.startswith("JournalCallback.on_frame failed")
+    assert all(o.startswith("checkpoint ") and o.endswith("checkpoints switched off") for o in others)
     stamps, poses = read_trajectory(run_dir / "trajectory.txt", "tum")
     assert len(stamps) == 51 and np.isfinite(poses).all()
 

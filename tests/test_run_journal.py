@@ -16,7 +16,7 @@ from giga.data.synthetic import SyntheticStreet
 from giga.errors import ConfigError
 from giga.eval.journal import FRAMES, read_journal
 from giga.eval.run_camera import read_intrinsics
-from giga.eval.run_folder import METRICS, TRAJECTORY, claim_run_dir, is_running, run_dir_problem
+from giga.eval.run_folder import METRICS, TRAJECTORY, claim_run_dir, fresh_run_dir, is_running, run_dir_problem
 from giga.geometry import make_pose, se3_exp
 from giga.loop.gt_proximity import GroundTruthProximity
 from giga.pipeline import Components, Pipeline
@@ -102,6 +102,13 @@ def test_a_run_folder_has_one_run(tmp_path):
         claim_run_dir(tmp_path)
     assert "already holds a run" in run_dir_problem(tmp_path)
     assert run_dir_problem(tmp_path / "new") is None
+    assert run_dir_problem(tmp_path, resuming=True) is None  # resume= continues the run that is there
+    claim_run_dir(tmp_path, resuming=True).release()
+
+
+def test_runs_started_in_the_same_second_get_folders_of_their_own(tmp_path):
+    base = str(tmp_path / "outputs" / "2026-12-18" / "09-04-48")
+    assert [fresh_run_dir(base) for _ in range(3)] == [base, f"{base}-1", f"{base}-2"]
 
 
 class FailsAt(Callback):

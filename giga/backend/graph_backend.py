@@ -18,6 +18,7 @@ import numpy as np
 
 from giga.backend import lie
 from giga.backend.pose_graph import LOOP_SIGMA, ODOMETRY_SIGMA, Edges, SolveReport, information
+from giga.checkpoint import Stateful
 from giga.errors import ConfigError
 from giga.geometry import inverse
 from giga.interfaces import Backend
@@ -34,8 +35,9 @@ def to_se3(S: np.ndarray) -> np.ndarray:
     return out
 
 
-class PoseGraphBackend(Backend):
+class PoseGraphBackend(Backend, Stateful):
     solver_name = "pose graph"  # for the log line
+    STATE = ("_poses", "_edges", "_pending_loops", "last_solve")
 
     def __init__(self, iterations: int = 30, lambda_init: float = 1e-6, tolerance: float = 1e-6,
                  odometry_sigma: tuple[float, float, float] = ODOMETRY_SIGMA,

@@ -12,7 +12,9 @@ matrix, row by row, written exactly (JSON keeps every digit of a float64).
 From these two files ``giga.eval.journal`` rebuilds every frame's world pose, following the
 keyframe corrections, so a run killed at frame 3000 (``kill -9``, the OOM killer) still has the
 trajectory of frames 0-2999. ``intrinsics.json`` is written at the start, and again whenever a
-keyframe's camera differs (intrinsics estimated by the depth model).
+keyframe's camera differs (intrinsics estimated by the depth model). A resumed run starts the
+journal again from its checkpoint: one line per frame computed before it, with the keyframe poses
+as they were then, and no updates.
 """
 
 from __future__ import annotations
@@ -51,6 +53,8 @@ class JournalCallback(Callback):
         self._updates = (self.run_dir / KEYFRAME_UPDATES).open("w")
         if self.intrinsics is not None:
             write_intrinsics(self.run_dir, self.intrinsics)
+        for record in result.frames:  # a resumed run's, up to its checkpoint
+            self._write_frame(result, record)
 
     def on_frame(self, result, record) -> None:
         self._write_frame(result, record)

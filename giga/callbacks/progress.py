@@ -32,9 +32,10 @@ class ProgressCallback(Callback):
         self.mode, self.total, self.log_every = mode, total, log_every
         self._bar = None
         self._start = 0.0
+        self._first = 0  # frames done before this process (a resumed run)
 
     def on_run_start(self, result) -> None:
-        self._start = time.perf_counter()
+        self._start, self._first = time.perf_counter(), len(result.frames)
         if self.mode == "rich":
             from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
@@ -47,7 +48,7 @@ class ProgressCallback(Callback):
 
     def _status(self, result) -> str:
         elapsed = max(time.perf_counter() - self._start, 1e-9)
-        fps = len(result.frames) / elapsed
+        fps = (len(result.frames) - self._first) / elapsed
         return f"{fps:.1f} fps kf={len(result.keyframes)} loops={len(result.loops)}{_map_size(result)}"
 
     def on_frame(self, result, record) -> None:

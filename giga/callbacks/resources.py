@@ -1,6 +1,7 @@
 """``resources.jsonl``: what a run costs as it goes, one line every ``every`` frames.
 
-Each line: frames processed, wall and CPU seconds since the start, resident memory now and its peak
+Each line: frames processed, wall seconds since the start (a resumed run's go on from its
+checkpoint) and CPU seconds of this process, resident memory now and its peak
 over the interval, keyframes and the map's size. A long drive's memory and speed can be read (and
 plotted, ``experiments/bench/bench_long_run.py``) while it runs, and after a crash.
 """
@@ -27,8 +28,10 @@ class ResourceCallback(Callback):
 
     def on_run_start(self, result) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        kept = _lines_up_to(self.path, len(result.frames)) if result.frames else []  # a resumed run's
         self._file = self.path.open("w")
-        self._start, self._cpu = time.perf_counter(), cpu_s()
+        self._file.writelines(kept)
+        self._start, self._cpu = time.perf_counter() - result.wall_s, cpu_s()
         interval_peak_mb()  # the intervals start here
 
     def on_frame(self, result, record) -> None:
@@ -56,3 +59,17 @@ class ResourceCallback(Callback):
 
 def _mb(value: float | None) -> float | None:
     return None if value is None else round(value, 1)
+
+
+def _lines_up_to(path: Path, n_frames: int) -> list[str]:
+    """The lines of ``path`` written by frame ``n_frames`` at the latest (those of the run before a resume)."""
+    if not path.is_file():
+        return []
+    kept = []
+    for line in path.read_text().splitlines(keepends=True):
+        try:
+            if json.loads(line)["frames"] <= n_frames:
+                kept.append(line)
+        except (ValueError, KeyError, TypeError):  # a line cut by the crash
+            break
+    return kept

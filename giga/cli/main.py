@@ -8,6 +8,9 @@ Exit codes: 0 completed, 1 failed (an error stopped the run; its outputs are wri
 interrupted (Ctrl-C), 143 terminated (SIGTERM, as ``docker stop``, SLURM and Kubernetes send it:
 handled as Ctrl-C, so the outputs are written). A degraded job of a sweep (``-m``) does not stop
 the sweep: its metrics.json says so.
+
+``giga resume=RUN_DIR`` continues a run that stopped (killed, out of memory, the machine lost) from
+its last checkpoint, in its own folder and with its own command line (``.hydra/overrides.yaml``).
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ log = logging.getLogger("giga")
 EXIT_CODES = {"completed": 0, "failed": 1, "bad_input": 2, "degraded": 3, "interrupted": 130}
 EXIT_INTERRUPTED = EXIT_CODES["interrupted"]  # Ctrl-C, as a shell reports SIGINT
 EXIT_TERMINATED = 143  # SIGTERM, as a shell reports it
-SPILL_DIR = "spill"  # depth of keyframes no longer in memory, removed when the run ends
+SPILL_DIR = "spill"  # depth of keyframes no longer in memory, kept with a checkpoint until the run completes
 
 
 class Terminated(KeyboardInterrupt):
@@ -68,6 +71,7 @@ def run(cfg: DictConfig) -> dict:
     from giga.callbacks.journal import JournalCallback
     from giga.callbacks.progress import ProgressCallback
     from giga.callbacks.resources import ResourceCallback
+    from giga.checkpoint import CHECKPOINT
     from giga.eval.run_folder import claim_run_dir
     from giga.outputs import max_lost_fraction
     from giga.pipeline import Pipeline
@@ -79,12 +83,14 @@ def run(cfg: DictConfig) -> dict:
     max_lost_fraction(cfg)  # a bad value fails now, not after the run
     dataset = instantiate(cfg.data, "data")
     keyframes = _keyframe_store(cfg, dataset, run_dir)
+    plan = _checkpoint_plan(cfg, run_dir)
     components, fallbacks = build_components(cfg, choices, _recompose(hydra_cfg), dataset)
-    callbacks, claim = [], None
+    callbacks, claim, result = [], None, None
     previous_sigterm = signal.signal(signal.SIGTERM, _terminate)
     try:
         check_requirements(dataset, components, choices)
-        claim = claim_run_dir(run_dir)
+        claim = claim_run_dir(run_dir, resuming=bool(cfg.get("resume")))
+        resume = _resume_state(cfg, run_dir, plan)
         _seed(cfg.seed)
         callbacks = [ProgressCallback(len(dataset), cfg.output.progress),
                      JournalCallback(run_dir, getattr(dataset, "intrinsics", None)),
@@ -92,11 +98,14 @@ def run(cfg: DictConfig) -> dict:
         if cfg.get("logger"):
             callbacks.append(instantiate(cfg.logger, "logger", dir=str(run_dir)))
         pipeline = Pipeline(components, callbacks, cfg.mapping.window_recent, cfg.mapping.window_random, cfg.seed,
-                            heldout_every=cfg.eval.heldout_every)
+                            heldout_every=cfg.eval.heldout_every, checkpoint=plan)
         log.info("giga: %d frames of %s -> %s", len(dataset), choices.get("data"), run_dir)
+        if resume is not None:
+            log.info("resuming from %s: frames %d-%d are done", run_dir / CHECKPOINT, 0, resume["next_index"] - 1)
         for f in fallbacks:
             log.warning("FALLBACK %s=%s -> %s=%s: %s", f.group, f.requested, f.group, f.used, f.reason)
-        result = pipeline.run(dataset, keyframes)
+        frames = dataset if resume is None else dataset.frames(resume["next_index"])
+        result = pipeline.run(frames, keyframes, resume=resume)
         with _outputs_first():
             metrics = _write_outputs(run_dir, result, dataset, components, fallbacks, cfg)
         for cb in pipeline.callbacks:  # those still on: one that failed during the run was switched off
@@ -107,7 +116,9 @@ def run(cfg: DictConfig) -> dict:
         components.close()
         if hasattr(dataset, "close"):
             dataset.close()
-        shutil.rmtree(run_dir / SPILL_DIR, ignore_errors=True)
+        if (result is not None and result.completed) or not (run_dir / CHECKPOINT).is_file():
+            (run_dir / CHECKPOINT).unlink(missing_ok=True)  # nothing left to resume
+            shutil.rmtree(run_dir / SPILL_DIR, ignore_errors=True)
         if claim is not None:
             claim.release()
         signal.signal(signal.SIGTERM, previous_sigterm)
@@ -148,6 +159,41 @@ def _keyframe_store(cfg: DictConfig, dataset, run_dir: Path):
         log.warning("%s cannot re-read a frame by index: every keyframe stays in memory", type(dataset).__name__)
         return KeyframeStore()
     return KeyframeStore(dataset.frame, run_dir / SPILL_DIR, resident)
+
+
+def _checkpoint_plan(cfg: DictConfig, run_dir: Path):
+    """Where and how often the run keeps its state (``checkpoint.every_keyframes``), or None."""
+    from giga.checkpoint import CHECKPOINT, CheckpointPlan
+    from giga.errors import ConfigError
+
+    every = cfg.get("checkpoint", {}).get("every_keyframes", 0)
+    if not isinstance(every, int) or isinstance(every, bool) or every < 0:
+        raise ConfigError(f"checkpoint.every_keyframes must be an integer >= 0 (0: no checkpoints), got {every!r}")
+    return CheckpointPlan(run_dir / CHECKPOINT, every, {"config": _config_text(cfg)}) if every else None
+
+
+def _config_text(cfg: DictConfig) -> str:
+    """The run's resolved config, less ``resume``: what a checkpoint must be continued with."""
+    from omegaconf import OmegaConf
+
+    plain = OmegaConf.to_container(cfg, resolve=True)
+    plain.pop("resume", None)
+    return OmegaConf.to_yaml(OmegaConf.create(plain))
+
+
+def _resume_state(cfg: DictConfig, run_dir: Path, plan) -> dict | None:
+    """The checkpoint ``resume=`` continues from, checked against this run's config; None without ``resume``."""
+    from giga.checkpoint import CHECKPOINT, CheckpointError, load_checkpoint
+
+    if not cfg.get("resume"):
+        return None
+    if plan is None:
+        raise CheckpointError("resume= needs checkpoint.every_keyframes > 0 (the run it continues kept checkpoints)")
+    state = load_checkpoint(run_dir / CHECKPOINT)
+    if state.get("meta", {}).get("config") != plan.meta["config"]:
+        raise CheckpointError(f"{run_dir / CHECKPOINT} was written with another config than {run_dir}/.hydra's "
+                              "(giga's defaults changed since?): start a new run")
+    return state
 
 
 def _write_outputs(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dict:
@@ -257,6 +303,7 @@ def _app(cfg: DictConfig) -> None:
 
 def main() -> None:
     from giga.device import sleeping_openmp_threads
+    from giga.errors import GigaError
 
     sleeping_openmp_threads()
     import hydra
@@ -264,11 +311,60 @@ def main() -> None:
     from giga.plugins.search_path import register_search_path
 
     register_search_path()
-    problem = _run_dir_problem(sys.argv[1:])
+    _register_resolvers()
+    try:
+        args = _resumed_args(sys.argv[1:])
+    except GigaError as exc:
+        print(f"giga: error: {exc}", file=sys.stderr, flush=True)
+        sys.exit(exit_code("bad_input"))
+    problem = _run_dir_problem(args)
     if problem:  # before Hydra, which would write its config and log into the folder (or fail with a traceback)
         print(f"giga: error: {problem}", file=sys.stderr, flush=True)
         sys.exit(exit_code("bad_input"))
+    sys.argv = [sys.argv[0], *args]
     hydra.main(version_base="1.3", config_path=None, config_name="giga")(_app)()
+
+
+def _register_resolvers() -> None:
+    from omegaconf import OmegaConf
+
+    from giga.eval.run_folder import fresh_run_dir
+
+    # cached: Hydra reads the run folder's name more than once, and it must be one folder
+    OmegaConf.register_new_resolver("giga_fresh_dir", fresh_run_dir, use_cache=True, replace=True)
+
+
+def _resumed_args(args: list[str]) -> list[str]:
+    """``resume=RUN_DIR`` stands for that run's own overrides, continued in its own folder."""
+    from giga.checkpoint import CHECKPOINT
+    from giga.errors import ConfigError
+
+    given = [a for a in args if _key(a) == "resume"]
+    if not given:
+        return args
+    run_dir = Path(given[-1].partition("=")[2])
+    others = [a for a in args if a not in given]
+    if others:
+        raise ConfigError(f"resume={run_dir} continues that run with its own config: give no other arguments "
+                          f"(got {' '.join(others)})")
+    if not (run_dir / CHECKPOINT).is_file():
+        raise ConfigError(f"{run_dir} holds no {CHECKPOINT} to resume from (it completed, kept no checkpoints, or "
+                          "stopped before its first): start a new run, or evaluate it with giga-eval")
+    overrides = run_dir / ".hydra" / "overrides.yaml"
+    try:
+        import yaml
+
+        saved = yaml.safe_load(overrides.read_text()) or []
+    except (OSError, ValueError) as e:
+        raise ConfigError(f"cannot read the run's command line from {overrides} ({e}): start a new run") from None
+    if not isinstance(saved, list) or not all(isinstance(o, str) for o in saved):
+        raise ConfigError(f"{overrides} is not a list of overrides: start a new run")
+    kept = [o for o in saved if _key(o) not in ("resume", "hydra.run.dir")]
+    return [*kept, f"hydra.run.dir={run_dir}", f"resume={run_dir}"]
+
+
+def _key(arg: str) -> str:
+    return arg.partition("=")[0].lstrip("+~")
 
 
 def _run_dir_problem(args: list[str]) -> str | None:
@@ -289,7 +385,7 @@ def _run_dir_problem(args: list[str]) -> str | None:
         except OSError as e:
             return f"{key}={value}: cannot create {folder} ({e.strerror or e}): give a writable folder"
         if key == "hydra.run.dir" and literal == value and "-m" not in args and "--multirun" not in args:
-            return run_dir_problem(folder)
+            return run_dir_problem(folder, resuming=any(_key(a) == "resume" for a in args))
     return None
 
 

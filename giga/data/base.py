@@ -200,7 +200,11 @@ class SequenceDataset:
         )
 
     def __iter__(self) -> Iterator[Frame]:
-        for i in range(len(self)):
+        return self.frames()
+
+    def frames(self, start: int = 0) -> Iterator[Frame]:
+        """The readable frames from the ``start``-th on (a resumed run's)."""
+        for i in range(start, len(self)):
             frame = self.frame(i)
             if frame is not None:
                 yield frame

@@ -85,12 +85,13 @@ class RunClaim:
             self._fd = None
 
 
-def claim_run_dir(run_dir: str | Path) -> RunClaim:
+def claim_run_dir(run_dir: str | Path, resuming: bool = False) -> RunClaim:
     """Lock ``run_dir`` for this run and mark it ``running`` in metrics.json.
 
     Refused, with one sentence, when another live run holds the folder or when it already holds a
     run's outputs (a completed run must not be mixed with a new one, nor a crashed rerun leave an
-    old ``completed`` behind). Hydra's own ``.hydra/`` and log are not outputs.
+    old ``completed`` behind), unless this run is ``resuming`` that one. Hydra's own ``.hydra/`` and
+    log are not outputs.
     """
     run_dir = Path(run_dir)
     try:
@@ -104,7 +105,7 @@ def claim_run_dir(run_dir: str | Path) -> RunClaim:
     except BlockingIOError:
         os.close(fd)
         raise ConfigError(_IN_USE.format(run_dir=run_dir)) from None
-    problem = _earlier_run(run_dir)
+    problem = None if resuming else _earlier_run(run_dir)
     if problem:
         os.close(fd)
         raise ConfigError(problem)
@@ -115,13 +116,30 @@ def claim_run_dir(run_dir: str | Path) -> RunClaim:
     return RunClaim(fd)
 
 
+def fresh_run_dir(base: str) -> str:
+    """``base``, or ``base-1``, ``base-2``, ... : the first that did not exist, created now (exclusively),
+    so that two runs started in the same second never share a folder, not even Hydra's ``.hydra/``."""
+    Path(base).parent.mkdir(parents=True, exist_ok=True)
+    for n in range(1000):
+        candidate = base if n == 0 else f"{base}-{n}"
+        try:
+            os.mkdir(candidate)
+            return candidate
+        except FileExistsError:
+            continue
+    raise ConfigError(f"{base}: a thousand runs already started in that second: give hydra.run.dir")
+
+
 _IN_USE = "{run_dir} is in use by another giga run: wait for it to end or give another hydra.run.dir"
 
 
-def run_dir_problem(run_dir: str | Path) -> str | None:
-    """Why a new run must not start in ``run_dir`` (another run holds it, or it holds a run's outputs), or None."""
+def run_dir_problem(run_dir: str | Path, resuming: bool = False) -> str | None:
+    """Why a run must not start in ``run_dir`` (another run holds it, or it holds a run's outputs and
+    this run is not ``resuming`` it), or None."""
     run_dir = Path(run_dir)
-    return _IN_USE.format(run_dir=run_dir) if is_running(run_dir) else _earlier_run(run_dir)
+    if is_running(run_dir):
+        return _IN_USE.format(run_dir=run_dir)
+    return None if resuming else _earlier_run(run_dir)
 
 
 def _earlier_run(run_dir: Path) -> str | None:

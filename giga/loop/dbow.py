@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from giga.checkpoint import CheckpointError, Stateful
 from giga.errors import ConfigError
 from giga.interfaces import LoopDetector
 from giga.loop.database import InvertedIndex
@@ -48,7 +49,10 @@ def _check(ok: bool, key: str, message: str) -> None:
         raise ConfigError(f"loop.{key}: {message}")
 
 
-class DBoWLoopDetector(LoopDetector):
+class DBoWLoopDetector(LoopDetector, Stateful):
+    STATE = ("_entries", "index", "_streaks", "_accepted", "loop_matches", "rejected")
+    TRANSIENT = ("_worker",)  # its uncollected results are saved (state_dict)
+
     def __init__(self, vocabulary: str | None = None, vocabulary_k: int = 10, vocabulary_depth: int = 4,
                  n_features: int = 500, image_scale: float = 0.5, min_width: int = 480, n_levels: int = 3,
                  top_k: int = 4, min_gap: int = 50, min_score: float = 0.034, min_relative_score: float = 0.8,
@@ -103,6 +107,20 @@ class DBoWLoopDetector(LoopDetector):
     def close(self) -> None:
         if self._worker is not None:
             self._worker.close()
+
+    def state_dict(self) -> dict:
+        """The database once the background thread has caught up, with the loops it found that the
+        caller has not collected yet."""
+        ready = [] if self._worker is None else self._worker.settled()
+        return {**super().state_dict(), "ready": ready}
+
+    def load_state_dict(self, state: dict) -> None:
+        super().load_state_dict(state)
+        if state["ready"]:
+            if self._worker is None:
+                raise CheckpointError("the checkpoint holds loops found in the background, but loop.asynchronous "
+                                      "is false now: resume with the config that wrote it")
+            self._worker.give_back(state["ready"])
 
     # -- one keyframe (on the worker thread when asynchronous) -----------------------------------
     def _process(self, kf: Keyframe) -> list[LoopCandidate]:

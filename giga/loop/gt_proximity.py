@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from giga.checkpoint import Stateful
 from giga.errors import ConfigError, DatasetError
 from giga.geometry import inverse, rotation_angle_deg
 from giga.interfaces import LoopDetector
@@ -17,8 +18,9 @@ from giga.loop.nms import suppressed
 from giga.types import Keyframe, LoopCandidate
 
 
-class GroundTruthProximity(LoopDetector):
+class GroundTruthProximity(LoopDetector, Stateful):
     requires = frozenset({"gt_poses"})
+    STATE = ("_poses", "_accepted")
 
     def __init__(self, max_distance_m: float = 3.0, max_angle_deg: float = 20.0, min_gap: int = 50,
                  nms_radius: int = 25):

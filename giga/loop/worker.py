@@ -43,6 +43,20 @@ class BackgroundWorker:
         self._raise()
         return self._take()
 
+    def settled(self) -> list:
+        """Wait until every queued item is processed; return the results not yet collected, leaving
+        them for the next ``submit`` or ``drain``."""
+        if self._thread is not None:
+            self._queue.join()
+        self._raise()
+        with self._lock:
+            return list(self._done)
+
+    def give_back(self, results: list) -> None:
+        """Results to hand out with the next ``submit`` or ``drain`` (a checkpoint's)."""
+        with self._lock:
+            self._done.extend(results)
+
     def close(self) -> None:
         if self._thread is not None:
             self._queue.put(_STOP)

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from giga.checkpoint import Stateful
 from giga.device import resolve_device
 from giga.errors import ConfigError
 from giga.interfaces import MapRepresentation, Renderer
@@ -34,8 +35,11 @@ from giga.types import Camera, Gaussians, Keyframe, PoseUpdates
 __all__ = ["GaussianMap", "load_ply"]
 
 
-class GaussianMap(MapRepresentation):
+class GaussianMap(MapRepresentation, Stateful):
     """Explicit Gaussians (means, log-scales, quaternions, opacity and colour logits) per keyframe."""
+
+    STATE = ("params", "keyframes", "keyframe_ids", "_last_view")
+    TRANSIENT = ("_views",)
 
     def __init__(
         self,

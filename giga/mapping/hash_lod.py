@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from giga.checkpoint import Stateful
 from giga.device import resolve_device
 from giga.errors import ComponentUnavailable, ConfigError
 from giga.interfaces import MapRepresentation, Renderer
@@ -72,8 +73,11 @@ def level_config(voxel_sizes, bands, levels: int | None) -> tuple[list[float], l
     return sizes, bands
 
 
-class HashLoDMap(MapRepresentation):
+class HashLoDMap(MapRepresentation, Stateful):
     """Hierarchical hash level-of-detail Gaussian map (GigaSLAM; one level is Scaffold-GS-like)."""
+
+    STATE = ("params", "keyframes", "positions", "levels", "keyframe_ids", "_tables", "_last_view")
+    TRANSIENT = ("decoder", "_views", "_renderer")  # the decoder's weights are dense entries of params
 
     def __init__(
         self,

@@ -16,6 +16,7 @@ from collections.abc import Iterator
 import numpy as np
 import torch
 
+from giga.checkpoint import Stateful
 from giga.mapping.params import ParamSet
 from giga.types import Keyframe, PoseUpdates
 
@@ -38,8 +39,11 @@ def corrected_batches(updates: PoseUpdates, keyframe_ids: torch.Tensor,
         yield rows, corrections[lut[keyframe_ids[rows]]]
 
 
-class KeyframeRows:
+class KeyframeRows(Stateful):
     """Keyframe id -> its row in every per-keyframe parameter of a ``ParamSet``."""
+
+    STATE = ("_rows", "centres")
+    TRANSIENT = ("params",)  # the map's own, saved by the map
 
     def __init__(self, params: ParamSet, specs: dict[str, tuple[int, float]], device):
         """``specs``: parameter name -> (width, learning rate); new rows start at zero (for

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import torch
 
+from giga.checkpoint import CheckpointError, Stateful
+
 
 @dataclass
 class _Entry:
@@ -41,7 +43,7 @@ def _mean_rows(x: torch.Tensor, group: torch.Tensor, counts: torch.Tensor) -> to
     return out / counts.view(-1, *([1] * (x.dim() - 1))).to(x.dtype)
 
 
-class ParamSet:
+class ParamSet(Stateful):
     """Named tensors optimised by Adam (eps 1e-15 by default, as the reference)."""
 
     def __init__(self, betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-15):
@@ -135,3 +137,30 @@ class ParamSet:
 
     def all_finite(self) -> bool:
         return all(bool(torch.isfinite(e.value).all()) for e in self._entries.values())
+
+    # -- checkpoints ----------------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        entries = {name: {"value": e.value.detach(), "lr": e.lr, "space": e.space, "m": e.m, "v": e.v, "t": e.t}
+                   for name, e in self._entries.items()}
+        return {"betas": self.betas, "eps": self.eps, "n_steps": self.n_steps, "entries": entries}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Values, moments and steps back; a dense tensor (a network's weight) is overwritten in place,
+        so that the network keeps optimising the tensor it holds."""
+        current = getattr(self, "_entries", {})
+        if current and set(current) != set(state["entries"]):
+            raise CheckpointError(f"the checkpoint's map parameters {sorted(state['entries'])} are not this map's "
+                                  f"{sorted(current)}: resume with the config that wrote it")
+        self.betas, self.eps, self.n_steps = tuple(state["betas"]), state["eps"], state["n_steps"]
+        entries = {}
+        for name, saved in state["entries"].items():
+            old = current.get(name)
+            device = old.value.device if old is not None else saved["value"].device
+            if old is not None and old.space is None:
+                with torch.no_grad():
+                    old.value.copy_(saved["value"])
+                value = old.value
+            else:
+                value = _leaf(saved["value"].to(device))
+            entries[name] = _Entry(value, saved["lr"], saved["space"], *(saved[k].to(device) for k in "mvt"))
+        self._entries = entries

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from giga.checkpoint import Stateful
+
 PRIMES = np.array([1, 2654435761, 805459861], dtype=np.uint64)
 _AXIS_BITS = 21
 _OFFSET = 1 << (_AXIS_BITS - 1)  # coordinates in [-2^20, 2^20): +-104 km at 0.1 m voxels
@@ -56,8 +58,10 @@ def unpack(keys: np.ndarray) -> np.ndarray:
     return np.stack([(keys >> (2 * _AXIS_BITS)) & mask, (keys >> _AXIS_BITS) & mask, keys & mask], 1) - _OFFSET
 
 
-class VoxelHashTable:
+class VoxelHashTable(Stateful):
     """Maps voxel coordinates to dense ids 0..n-1 in insertion order."""
+
+    STATE = ("_keys", "_ids", "_mask", "_n")
 
     def __init__(self, capacity: int = 1 << 12):
         self._alloc(max(16, 1 << int(np.ceil(np.log2(capacity)))))

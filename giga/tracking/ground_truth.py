@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+from giga.checkpoint import Stateful
 from giga.errors import DatasetError
 from giga.interfaces import Tracker
 from giga.tracking.keyframes import MotionGate
 from giga.types import DepthPrediction, Frame, TrackingContext, TrackResult
 
 
-class GroundTruthTracker(Tracker):
+class GroundTruthTracker(Tracker, Stateful):
     """Returns each frame's ground-truth pose; keyframes by a motion gate."""
 
     requires = frozenset({"gt_poses"})
+    STATE = ()  # each pose is the dataset's: nothing to carry between frames
 
     def __init__(self, min_translation_m: float = 2.5, min_rotation_deg: float = 10.0, max_interval: int = 10):
         self.gate = MotionGate(min_translation_m, min_rotation_deg, max_interval)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from giga.checkpoint import Stateful
 from giga.tracking.keyframes import MotionGate
 
 # On half-size images, 2 more pyramid levels of a 15 px window follow ~100 px of full-size motion;
@@ -18,11 +19,13 @@ from giga.tracking.keyframes import MotionGate
 LK_PARAMS = dict(winSize=(15, 15), maxLevel=2, criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03))
 
 
-class FlowGate:
+class FlowGate(Stateful):
     """Median Lucas-Kanade flow of the last keyframe's keypoints, plus an optional ``MotionGate``.
 
     Tracking ~150 textured points (not a dense grid) on half-size images keeps the gate at a few ms.
     """
+
+    STATE = ("_small", "_points")
 
     def __init__(self, min_flow_px: float = 24.0, motion: MotionGate | None = None, max_points: int = 150):
         if min_flow_px < 0 or max_points < 1:

@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from giga.checkpoint import Stateful
 from giga.geometry import inverse, is_finite_pose, make_pose, project_to_se3, se3_exp, se3_log, transform_points
 from giga.interfaces import Tracker
 from giga.tracking.dfvo.flow_gate import FlowGate
@@ -99,13 +100,16 @@ class _Motion:
     structure: tuple[np.ndarray, np.ndarray, np.ndarray] | None  # (points, weights, track ids); None: keep the ref
 
 
-class DFVOTracker(Tracker):
+class DFVOTracker(Tracker, Stateful):
     """Feature-based DF-VO: E/H by GRIC, depth-fitted scale, PnP fallback, flow keyframe gate, BA window.
 
     ``features`` is the feature backend (the ``tracker/features`` config group). Defaults are the
     authors' tracking settings (see the config ``conf/tracker/dfvo.yaml``); ``window_size: 0`` turns
     the bundle-adjustment window off.
     """
+
+    STATE = ("_ref", "_odom_ref", "_odom_prev", "_since_ref", "_velocity", "_speeds", "_scaled", "_lost", "_refine",
+             "_next_track", "_window_parallax", "gate", "window")
 
     def __init__(
         self,

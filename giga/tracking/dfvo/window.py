@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from giga.checkpoint import Stateful
 from giga.geometry import inverse, transform_points
 from giga.tracking.dfvo.bundle import bundle_adjust
 
@@ -35,8 +36,10 @@ class WindowUpdate:
     error_px: float  # median reprojection error after the adjustment
 
 
-class KeyframeWindow:
+class KeyframeWindow(Stateful):
     """A sliding window of ``size`` keyframes; the oldest ``fixed`` hold the gauge and the scale."""
+
+    STATE = ("_keyframes", "_ids", "_positions")
 
     def __init__(self, size: int = 8, fixed: int = 2, iterations: int = 5, huber_px: float = 1.5,
                  max_error_px: float = 3.0, min_observations: int = 2):

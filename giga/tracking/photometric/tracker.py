@@ -23,6 +23,7 @@ import time
 import numpy as np
 import torch
 
+from giga.checkpoint import Stateful
 from giga.errors import ConfigError
 from giga.geometry import inverse, is_finite_pose
 from giga.interfaces import Tracker
@@ -37,8 +38,10 @@ from giga.types import Camera, DepthPrediction, Frame, Intrinsics, TrackingConte
 FIRST_POSES = ("identity", "gt")
 
 
-class PhotometricTracker(Tracker):
+class PhotometricTracker(Tracker, Stateful):
     """MonoGS-style direct tracking on the map's renders (needs a map and a renderer)."""
+
+    STATE = ("_velocity", "rng")
 
     def __init__(
         self,

@@ -1,0 +1,170 @@
+"""Checkpoints: a safe file format, and a run continued from one that equals the run never stopped."""
+
+from __future__ import annotations
+
+import random
+
+import numpy as np
+import pytest
+import torch
+
+from giga.backend.gtsam_backend import GtsamBackend
+from giga.backend.sim3 import Sim3Backend
+from giga.checkpoint import CheckpointError, CheckpointPlan, Stateful, decode, encode, load_checkpoint, save_checkpoint
+from giga.data.synthetic import SyntheticStreet
+from giga.depth.ground_truth import GroundTruthDepth
+from giga.keyframe_store import KeyframeStore
+from giga.loop.dbow import DBoWLoopDetector
+from giga.loop.gt_proximity import GroundTruthProximity
+from giga.mapping.gaussians import GaussianMap
+from giga.mapping.hash_lod import HashLoDMap
+from giga.mapping.spatial_hash import VoxelHashTable
+from giga.pipeline import Components, Pipeline
+from giga.render.renderers import CpuRenderer
+from giga.tracking.dfvo.tracker import DFVOTracker
+from giga.tracking.features.opencv import SIFTFeatures
+from giga.tracking.photometric.tracker import PhotometricTracker
+from giga.types import Frame, Intrinsics, LoopCandidate
+
+
+def test_every_kind_of_value_comes_back_exactly(tmp_path):
+    frame = Frame(3, 0.5, np.arange(12, dtype=np.uint8).reshape(2, 2, 3), Intrinsics(1.5, 1.5, 1, 1, 2, 2))
+    table = VoxelHashTable()
+    table.insert(np.array([[1, 2, 3], [4, 5, 6]]))
+    values = {"pose": np.random.default_rng(0).normal(size=(4, 4)), "frame": frame, "ids": {3: (1, "a"), (2, 5): None},
+              "flags": np.array([True, False]), "tensor": torch.arange(10)[2:5], "table": table,
+              "python_rng": random.Random(4), "numpy_rng": np.random.default_rng(5),
+              "loop": LoopCandidate(4, 1, 0.5, np.eye(4), 30), "inf": float("inf")}
+    save_checkpoint(tmp_path / "c.pt", values)
+    back = load_checkpoint(tmp_path / "c.pt")
+    np.testing.assert_array_equal(back["pose"], values["pose"])
+    assert back["pose"].dtype == np.float64 and back["ids"] == {3: (1, "a"), (2, 5): None}
+    assert back["frame"].intrinsics == frame.intrinsics and back["frame"].image.tobytes() == frame.image.tobytes()
+    assert back["tensor"].tolist() == [2, 3, 4] and back["tensor"].untyped_storage().nbytes() == 3 * 8
+    assert isinstance(back["table"], VoxelHashTable)
+    assert back["table"].lookup(np.array([[4, 5, 6], [0, 0, 0]])).tolist() == [1, -1]
+    assert back["python_rng"].random() == values["python_rng"].random()
+    assert back["numpy_rng"].random() == values["numpy_rng"].random()
+    assert (back["loop"].query_id, back["loop"].match_id, back["loop"].inliers) == (4, 1, 30)
+    np.testing.assert_array_equal(back["loop"].match_T_query, np.eye(4))
+    assert back["inf"] == float("inf")
+
+
+def test_a_checkpoint_names_only_giga_classes(tmp_path):
+    forged = encode({"x": VoxelHashTable()})
+    forged["x"]["class"] = "os:system"  # what a planted file would name
+    with pytest.raises(CheckpointError, match="outside giga"):
+        decode(forged)
+    forged["x"]["class"] = "giga.pipeline:Pipeline"  # giga's, but not a state class
+    with pytest.raises(CheckpointError, match="not a giga state class"):
+        decode(forged)
+    (tmp_path / "cut.pt").write_bytes(b"PK\x03\x04 not a whole file")
+    with pytest.raises(CheckpointError, match="not a readable giga checkpoint"):
+        load_checkpoint(tmp_path / "cut.pt")
+
+
+def test_a_value_that_cannot_be_saved_is_named():
+    with pytest.raises(CheckpointError, match=r"state\.worker: a builtins.object cannot be saved"):
+        encode({"worker": object()})
+
+
+@pytest.fixture(scope="module")
+def street():
+    return SyntheticStreet(n_frames=40, width=320, height=96)
+
+
+def components() -> Components:
+    return Components(tracker=DFVOTracker(SIFTFeatures()), depth=GroundTruthDepth(),
+                      map=HashLoDMap(device="cpu", iterations=2, refine_iterations=10, render_width=160, threads=1),
+                      renderer=CpuRenderer(), loop=DBoWLoopDetector(asynchronous=False, min_gap=5),
+                      backend=Sim3Backend())
+
+
+def run(street, frames, store, plan=None, resume=None):
+    c = components()
+    try:
+        result = Pipeline(c, heldout_every=2, checkpoint=plan).run(frames, store, resume=resume)
+        params = {name: e.value.detach().clone() for name, e in c.map.params._entries.items()}
+    finally:
+        c.close()
+    return result, params
+
+
+def test_a_resumed_run_equals_the_run_never_stopped(street, tmp_path):
+    whole, whole_params = run(street, street, KeyframeStore(street.frame, tmp_path / "a", resident=2))
+    assert whole.completed and len(whole.keyframes) >= 5
+    spill = tmp_path / "b"
+    plan = CheckpointPlan(tmp_path / "checkpoint.pt", every_keyframes=2)
+    kf_frames = [r.index for r in whole.frames if r.is_keyframe]
+    stopped_at = kf_frames[4] + 2  # 2 checkpoints (every 2 keyframes), then one keyframe more
+    # a run that stops there (its end-of-run work comes after the checkpoint, which it leaves alone)
+    run(street, (f for f in street.frames(0) if f.index < stopped_at), KeyframeStore(street.frame, spill, resident=2),
+        plan)
+    state = load_checkpoint(plan.path)
+    assert state["next_index"] < stopped_at and len(state["result"]["frames"]) == state["next_index"]
+    resumed, resumed_params = run(street, street.frames(state["next_index"]),
+                                  KeyframeStore(street.frame, spill, resident=2), resume=state)
+    assert resumed.completed and len(resumed.frames) == len(whole.frames)
+    np.testing.assert_array_equal(resumed.poses(), whole.poses())
+    timeless = [[{k: v for k, v in stats.items() if not k.endswith("s_per_iteration")} for stats in r.map_stats]
+                for r in (resumed, whole)]
+    assert timeless[0] == timeless[1]
+    assert [(lp.query_id, lp.match_id) for lp in resumed.loops] == [(lp.query_id, lp.match_id) for lp in whole.loops]
+    for name, value in whole_params.items():
+        torch.testing.assert_close(resumed_params[name], value, rtol=0, atol=0, msg=name)
+
+
+def _same(a, b) -> bool:
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, np.ndarray):
+        return a.shape == b.shape and a.dtype == b.dtype and np.array_equal(a, b, equal_nan=a.dtype.kind == "f")
+    if isinstance(a, torch.Tensor):
+        return a.shape == b.shape and a.dtype == b.dtype and bool(torch.equal(a, b))
+    if isinstance(a, (list, tuple)) or type(a).__name__ == "deque":
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if hasattr(a, "__dict__") and not isinstance(a, type):
+        return _same(vars(a), vars(b))
+    try:
+        return bool(a == b)
+    except Exception:
+        return a is b
+
+
+def _unsaved_changes(fresh, used, where: str) -> list[str]:
+    """Attributes a run changed that ``STATE`` does not save (nor ``TRANSIENT`` names), nested ones too."""
+    missing = []
+    for name, value in vars(used).items():
+        if name in type(used).TRANSIENT:
+            continue
+        before = getattr(fresh, name, None)
+        if name not in type(used).STATE and not _same(before, value):
+            missing.append(f"{where}.{name}")
+        elif isinstance(value, Stateful) and isinstance(before, Stateful) and type(value).STATE:
+            missing += _unsaved_changes(before, value, f"{where}.{name}")
+    return missing
+
+
+def other_components() -> Components:
+    """The other built-in tracker, map, loop detector and backend."""
+    return Components(tracker=PhotometricTracker(iterations=5, first_pose="gt"), depth=GroundTruthDepth(),
+                      map=GaussianMap(device="cpu", iterations=2, render_width=160), renderer=CpuRenderer(),
+                      loop=GroundTruthProximity(min_gap=2, max_distance_m=50, max_angle_deg=90),
+                      backend=GtsamBackend())
+
+
+@pytest.mark.parametrize("make", [components, other_components], ids=["dfvo-hash_lod-dbow-sim3",
+                                                                      "photometric-gaussians-gt_proximity-gtsam"])
+def test_every_attribute_a_run_changes_is_saved(street, make):
+    used, fresh = make(), make()
+    try:
+        result = Pipeline(used, heldout_every=2).run(street if make is components else list(street)[:12])
+        assert result.completed and len(result.keyframes) >= 2
+        for group, component in used.items():
+            if isinstance(component, Stateful):
+                assert _unsaved_changes(getattr(fresh, group), component, group) == []
+    finally:
+        used.close()
+        fresh.close()
