@@ -83,7 +83,9 @@ def _parity(tensors, pose=None, width=W, height=H):
     ref = render("torch", tensors, pose, width, height)
     got = render("cpu", [t.float() for t in tensors], pose, width, height)
     for a, b in zip((*got[:3], *got[3]), (*ref[:3], *ref[3]), strict=True):
-        assert float((a.double() - b).norm()) <= 1e-4 * float(b.norm()) + 1e-12
+        # float32 sums: a gradient that is zero by symmetry (a round Gaussian's rotation) comes out
+        # within rounding of zero, in an order that depends on the SIMD width
+        assert float((a.double() - b).norm()) <= 1e-4 * float(b.norm()) + 1e-5
     return ref
 
 

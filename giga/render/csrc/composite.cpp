@@ -41,15 +41,24 @@ void bin_tiles(const Projected<T>& proj, int64_t n, const Camera& cam, std::vect
 
 namespace {
 
-// A tile row of TILE pixels as one GCC vector (split by the compiler into what the CPU has), so
-// that compositing is explicit SIMD without -ffast-math. Masks are -1 (true) or 0 per lane.
+// A tile row is STRIPS GCC vectors of LANES pixels, so that compositing is explicit SIMD without
+// -ffast-math. LANES is the CPU's own width: GCC splits a wider vector lane by lane for
+// comparisons and selects, which turns the kernels scalar. Masks are -1 (true) or 0 per lane.
+#ifdef __AVX512F__
+constexpr int LANES = 16;
+#else
+constexpr int LANES = 8;
+#endif
+constexpr int STRIPS = TILE / LANES;
+static_assert(TILE % LANES == 0, "a tile row must be whole vectors");
+
 template <typename T>
 struct Simd;
 
 template <>
 struct Simd<float> {
-  typedef float Row __attribute__((vector_size(TILE * sizeof(float))));
-  typedef int32_t Mask __attribute__((vector_size(TILE * sizeof(float))));
+  typedef float Row __attribute__((vector_size(LANES * sizeof(float))));
+  typedef int32_t Mask __attribute__((vector_size(LANES * sizeof(float))));
   // exp(x) for x <= 0: Cephes' polynomial, branch free; about 1 ulp.
   static Row exp_neg(Row x) {
     x = x < -87.0f ? Row{} - 87.0f : x;
@@ -69,10 +78,10 @@ struct Simd<float> {
 
 template <>
 struct Simd<double> {  // for gradcheck: plain std::exp per lane
-  typedef double Row __attribute__((vector_size(TILE * sizeof(double))));
-  typedef int64_t Mask __attribute__((vector_size(TILE * sizeof(double))));
+  typedef double Row __attribute__((vector_size(LANES * sizeof(double))));
+  typedef int64_t Mask __attribute__((vector_size(LANES * sizeof(double))));
   static Row exp_neg(Row x) {
-    for (int c = 0; c < TILE; ++c) x[c] = std::exp(x[c]);
+    for (int c = 0; c < LANES; ++c) x[c] = std::exp(x[c]);
     return x;
   }
 };
@@ -80,7 +89,7 @@ struct Simd<double> {  // for gradcheck: plain std::exp per lane
 template <typename V>
 inline auto lane_sum(const V& v) {
   auto s = v[0];
-  for (int c = 1; c < TILE; ++c) s += v[c];
+  for (int c = 1; c < LANES; ++c) s += v[c];
   return s;
 }
 
@@ -100,7 +109,7 @@ inline Splat<T> splat(const Projected<T>& proj, const T* opacities, const T* col
 }
 
 
-// A Gaussian's unclamped alpha over one row (dx: [TILE] offsets u - x, dy: v - y), with sigma and
+// A Gaussian's unclamped alpha over one strip (dx: [LANES] offsets u - x, dy: v - y), with sigma and
 // exp(-sigma) for the backward.
 template <typename T>
 inline typename Simd<T>::Row row_alpha(const Splat<T>& s, const typename Simd<T>::Row& dx, T dy,
@@ -123,35 +132,47 @@ void composite_forward(const Projected<T>& proj, const T* opacities, const T* co
 #pragma omp parallel for schedule(dynamic, 1) if (offsets[n_tiles] >= PARALLEL_MIN)
   for (int tile = 0; tile < n_tiles; ++tile) {
     const int x_base = (tile % tiles_x) * TILE, y_base = (tile / tiles_x) * TILE;
-    Row xs, Tr[TILE], C0[TILE], C1[TILE], C2[TILE], D[TILE];
-    Mask live[TILE], end[TILE];  // live: inside the image and not stopped yet
-    Mask inside_x;
-    for (int c = 0; c < TILE; ++c) xs[c] = x_base + c, inside_x[c] = x_base + c < cam.width ? -1 : 0;
+    // Strip j = r * STRIPS + h holds pixels x_base + h * LANES + (0 .. LANES - 1) of row r.
+    constexpr int N = TILE * STRIPS;
+    Row xs[STRIPS], Tr[N], C0[N], C1[N], C2[N], D[N];
+    Mask live[N], end[N];  // live: inside the image and not stopped yet
+    Mask inside_x[STRIPS];
+    for (int h = 0; h < STRIPS; ++h)
+      for (int c = 0; c < LANES; ++c) {
+        const int x = x_base + h * LANES + c;
+        xs[h][c] = x, inside_x[h][c] = x < cam.width ? -1 : 0;
+      }
     int n_live = 0;
-    for (int r = 0; r < TILE; ++r) {
-      Tr[r] = zero + 1, C0[r] = C1[r] = C2[r] = D[r] = zero, end[r] = Mask{};
-      live[r] = y_base + r < cam.height ? inside_x : Mask{};
-      n_live -= lane_sum(live[r]);
-    }
+    for (int r = 0; r < TILE; ++r)
+      for (int h = 0; h < STRIPS; ++h) {
+        const int j = r * STRIPS + h;
+        Tr[j] = zero + 1, C0[j] = C1[j] = C2[j] = D[j] = zero, end[j] = Mask{};
+        live[j] = y_base + r < cam.height ? inside_x[h] : Mask{};
+        n_live -= lane_sum(live[j]);
+      }
     for (int k = offsets[tile]; k < offsets[tile + 1] && n_live > 0; ++k) {
       const Splat<T> s = splat(proj, opacities, colors, ids[k], y_base);
-      const Row dx = s.u - xs;
+      Row dx[STRIPS];
+      for (int h = 0; h < STRIPS; ++h) dx[h] = s.u - xs[h];
       Mask n_stopped = {};
       for (int r = s.row0; r <= s.row1; ++r) {
         const T dy = s.v - (y_base + r);
-        Row sigma, vis;
-        Row a = row_alpha(s, dx, dy, sigma, vis);
-        a = a < a_max ? a : a_max;
-        const Row next = Tr[r] * (1 - a);
-        const Mask ok = live[r] & (sigma >= 0) & (a >= T(ALPHA_MIN));
-        const Mask stop = ok & (next < T(T_MIN));  // stop before this Gaussian
-        const Mask use = ok & ~stop;
-        const Row w = use ? a * Tr[r] : zero;
-        C0[r] += w * s.r, C1[r] += w * s.g, C2[r] += w * s.b, D[r] += w * s.z;
-        Tr[r] = use ? next : Tr[r];
-        end[r] = use ? Mask{} + (k + 1) : end[r];
-        live[r] &= ~stop;
-        n_stopped -= stop;
+        for (int h = 0; h < STRIPS; ++h) {
+          const int j = r * STRIPS + h;
+          Row sigma, vis;
+          Row a = row_alpha(s, dx[h], dy, sigma, vis);
+          a = a < a_max ? a : a_max;
+          const Row next = Tr[j] * (1 - a);
+          const Mask ok = live[j] & (sigma >= 0) & (a >= T(ALPHA_MIN));
+          const Mask stop = ok & (next < T(T_MIN));  // stop before this Gaussian
+          const Mask use = ok & ~stop;
+          const Row w = use ? a * Tr[j] : zero;
+          C0[j] += w * s.r, C1[j] += w * s.g, C2[j] += w * s.b, D[j] += w * s.z;
+          Tr[j] = use ? next : Tr[j];
+          end[j] = use ? Mask{} + (k + 1) : end[j];
+          live[j] &= ~stop;
+          n_stopped -= stop;
+        }
       }
       n_live -= lane_sum(n_stopped);
     }
@@ -160,13 +181,14 @@ void composite_forward(const Projected<T>& proj, const T* opacities, const T* co
         const int x = x_base + c, y = y_base + r;
         if (x >= cam.width || y >= cam.height) continue;
         const int64_t q = static_cast<int64_t>(y) * cam.width + x;
-        color[3 * q] = C0[r][c] + Tr[r][c] * background[0];
-        color[3 * q + 1] = C1[r][c] + Tr[r][c] * background[1];
-        color[3 * q + 2] = C2[r][c] + Tr[r][c] * background[2];
-        depth[q] = D[r][c];
-        alpha[q] = 1 - Tr[r][c];
-        t_final[q] = Tr[r][c];
-        last[q] = static_cast<int32_t>(end[r][c]);
+        const int j = r * STRIPS + c / LANES, l = c % LANES;
+        color[3 * q] = C0[j][l] + Tr[j][l] * background[0];
+        color[3 * q + 1] = C1[j][l] + Tr[j][l] * background[1];
+        color[3 * q + 2] = C2[j][l] + Tr[j][l] * background[2];
+        depth[q] = D[j][l];
+        alpha[q] = 1 - Tr[j][l];
+        t_final[q] = Tr[j][l];
+        last[q] = static_cast<int32_t>(end[j][l]);
       }
   }
 }
@@ -191,54 +213,62 @@ void composite_backward(const Projected<T>& proj, const T* opacities, const T* c
       const int x_base = (tile % tiles_x) * TILE, y_base = (tile / tiles_x) * TILE;
       // Per pixel: transmittance in front of the current Gaussian, the output gradients and
       // Q = dL/d(what lies behind it): sum_ch gC_ch (colour behind) + gD (depth behind) - gA T_final.
-      Row xs, Tr[TILE], Q[TILE], gC0[TILE], gC1[TILE], gC2[TILE], gD[TILE];
-      Mask end[TILE];
+      constexpr int N = TILE * STRIPS;  // strip j = r * STRIPS + h, as in the forward
+      Row xs[STRIPS], Tr[N], Q[N], gC0[N], gC1[N], gC2[N], gD[N];
+      Mask end[N];
       int k_end = offsets[tile];
-      for (int c = 0; c < TILE; ++c) xs[c] = x_base + c;
+      for (int h = 0; h < STRIPS; ++h)
+        for (int c = 0; c < LANES; ++c) xs[h][c] = x_base + h * LANES + c;
       for (int r = 0; r < TILE; ++r)
         for (int c = 0; c < TILE; ++c) {
           const int x = x_base + c, y = y_base + r;
+          const int j = r * STRIPS + c / LANES, l = c % LANES;
           if (x >= cam.width || y >= cam.height) {
-            Tr[r][c] = 1, Q[r][c] = gC0[r][c] = gC1[r][c] = gC2[r][c] = gD[r][c] = 0, end[r][c] = 0;
+            Tr[j][l] = 1, Q[j][l] = gC0[j][l] = gC1[j][l] = gC2[j][l] = gD[j][l] = 0, end[j][l] = 0;
             continue;
           }
           const int64_t q = static_cast<int64_t>(y) * cam.width + x;
-          Tr[r][c] = t_final[q];
-          gC0[r][c] = g_color[3 * q], gC1[r][c] = g_color[3 * q + 1], gC2[r][c] = g_color[3 * q + 2];
-          gD[r][c] = g_depth[q];
-          Q[r][c] = t_final[q] * (g_color[3 * q] * background[0] + g_color[3 * q + 1] * background[1] +
+          Tr[j][l] = t_final[q];
+          gC0[j][l] = g_color[3 * q], gC1[j][l] = g_color[3 * q + 1], gC2[j][l] = g_color[3 * q + 2];
+          gD[j][l] = g_depth[q];
+          Q[j][l] = t_final[q] * (g_color[3 * q] * background[0] + g_color[3 * q + 1] * background[1] +
                                   g_color[3 * q + 2] * background[2] - g_alpha[q]);
-          end[r][c] = last[q];
+          end[j][l] = last[q];
           k_end = std::max(k_end, last[q]);
         }
       for (int k = k_end - 1; k >= offsets[tile]; --k) {
         const int32_t i = ids[k];
         const Splat<T> s = splat(proj, opacities, colors, i, y_base);
-        const Row dx = s.u - xs;
+        Row dx[STRIPS];
+        for (int h = 0; h < STRIPS; ++h) dx[h] = s.u - xs[h];
         Row vu = zero, vv = zero, va = zero, vb = zero, vc = zero, vo = zero, vr = zero, vg = zero, vbl = zero,
             vz = zero;
         for (int r = s.row0; r <= s.row1; ++r) {
           const T dy = s.v - (y_base + r);
+          for (int h = 0; h < STRIPS; ++h) {
+            const int j = r * STRIPS + h;
+            const Row& ddx = dx[h];
             Row sigma, vis;
-          const Row raw = row_alpha(s, dx, dy, sigma, vis);
-          const Row a = raw < a_max ? raw : a_max;
-          const Mask ok = (k < end[r]) & (sigma >= 0) & (a >= T(ALPHA_MIN));
-          const Row ra = 1 / (1 - a);
-          const Row t_in = Tr[r] * ra;  // transmittance in front of this Gaussian
-          const Row P = gC0[r] * s.r + gC1[r] * s.g + gC2[r] * s.b + gD[r] * s.z;
-          const Row dl_da = t_in * P - Q[r] * ra;
-          const Row w = ok ? a * t_in : zero;
-          vr += w * gC0[r], vg += w * gC1[r], vbl += w * gC2[r], vz += w * gD[r];
-          const Mask free = ok & (raw <= a_max);  // the clamp passes no gradient
-          const Row dl_ds = free ? -a * dl_da : zero;  // dL/dsigma
-          vo += free ? vis * dl_da : zero;
-          va += T(0.5) * dx * dx * dl_ds;
-          vb += dy * dx * dl_ds;
-          vc += T(0.5) * dy * dy * dl_ds;
-          vu += dl_ds * (s.ca * dx + s.cb * dy);
-          vv += dl_ds * (s.cb * dx + s.cc * dy);
-          Q[r] += w * P;
-          Tr[r] = ok ? t_in : Tr[r];
+            const Row raw = row_alpha(s, ddx, dy, sigma, vis);
+            const Row a = raw < a_max ? raw : a_max;
+            const Mask ok = (k < end[j]) & (sigma >= 0) & (a >= T(ALPHA_MIN));
+            const Row ra = 1 / (1 - a);
+            const Row t_in = Tr[j] * ra;  // transmittance in front of this Gaussian
+            const Row P = gC0[j] * s.r + gC1[j] * s.g + gC2[j] * s.b + gD[j] * s.z;
+            const Row dl_da = t_in * P - Q[j] * ra;
+            const Row w = ok ? a * t_in : zero;
+            vr += w * gC0[j], vg += w * gC1[j], vbl += w * gC2[j], vz += w * gD[j];
+            const Mask free = ok & (raw <= a_max);  // the clamp passes no gradient
+            const Row dl_ds = free ? -a * dl_da : zero;  // dL/dsigma
+            vo += free ? vis * dl_da : zero;
+            va += T(0.5) * ddx * ddx * dl_ds;
+            vb += dy * ddx * dl_ds;
+            vc += T(0.5) * dy * dy * dl_ds;
+            vu += dl_ds * (s.ca * ddx + s.cb * dy);
+            vv += dl_ds * (s.cb * ddx + s.cc * dy);
+            Q[j] += w * P;
+            Tr[j] = ok ? t_in : Tr[j];
+          }
         }
         T* g = buf + static_cast<size_t>(i) * GRAD_2D;
         g[0] += lane_sum(vu), g[1] += lane_sum(vv), g[2] += lane_sum(va), g[3] += lane_sum(vb);
