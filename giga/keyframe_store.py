@@ -35,6 +35,7 @@ class KeyframeStore(Sequence[Keyframe]):
         self.spill_dir = None if spill_dir is None else Path(spill_dir)
         self._keyframes: list[Keyframe] = []
         self._slim: dict[int, bool] = {}  # keyframes whose pixels are not in memory: id -> depth spilled
+        self._spilled: set[int] = set()  # keyframes whose depth is on disk (a checkpoint spills resident ones)
         self._views: dict[int, Frame] = {}  # held-out frames by index, kept only without a loader
 
     # -- keyframes ------------------------------------------------------------------------------
@@ -74,10 +75,12 @@ class KeyframeStore(Sequence[Keyframe]):
         self._slim[kf.id] = kf.depth is not None
 
     def _spill(self, kf: Keyframe) -> None:
-        if kf.depth is not None:
-            self.spill_dir.mkdir(parents=True, exist_ok=True)
-            with replacing(self._spill_path(kf.id)) as tmp, open(tmp, "wb") as f:
-                np.savez(f, **encode_depth(kf.depth))
+        if kf.depth is None or kf.id in self._spilled:
+            return
+        self.spill_dir.mkdir(parents=True, exist_ok=True)
+        with replacing(self._spill_path(kf.id)) as tmp, open(tmp, "wb") as f:
+            np.savez(f, **encode_depth(kf.depth))
+        self._spilled.add(kf.id)
 
     def _rebuilt(self, slim: Keyframe) -> Keyframe:
         frame = self._reload(slim.frame.index, f"keyframe {slim.id}")
@@ -108,6 +111,7 @@ class KeyframeStore(Sequence[Keyframe]):
         if state["slim"] and self.load_frame is None:
             raise ValueError("the checkpoint's keyframes are re-read from the dataset, and this store has no loader")
         self._keyframes, self._slim, self._views = list(state["keyframes"]), dict(state["slim"]), dict(state["views"])
+        self._spilled = {kf_id for kf_id, spilled in self._slim.items() if spilled}
 
     # -- held-out views -------------------------------------------------------------------------
     def keep_view(self, frame: Frame) -> None:

@@ -11,7 +11,6 @@
       callbacks see every record, keyframe, loop and update
     every ``checkpoint.every_keyframes`` keyframes: the state of the run and of every component on disk
 
-
 The pipeline owns the keyframes and the poses. A frame's pose is stored relative to its reference
 keyframe, so when the backend moves keyframes every frame follows its own. Components never see
 each other. A pose the tracker gets wrong (non-finite, or a rotation that is not one) is replaced by
@@ -411,12 +410,12 @@ class Pipeline:
     # -- checkpoints -----------------------------------------------------------------------------
     def state(self, result: RunResult, next_index: int) -> dict:
         """Everything needed to go on from frame ``next_index`` as if the run had not stopped."""
-        result.wall_s = time.perf_counter() - self._started
         return {
             "next_index": next_index,
             "meta": dict(self.checkpoint.meta) if self.checkpoint is not None else {},
             "pipeline": {"non_keyframes": self._non_keyframes, "rng": self.rng},
-            "result": {name: getattr(result, name) for name in self._RESULT_STATE},
+            "result": {**{name: getattr(result, name) for name in self._RESULT_STATE},
+                       "wall_s": time.perf_counter() - self._started},
             "keyframes": result.keyframes.state_dict(),
             "components": {group: c.state_dict() for group, c in self.c.items() if isinstance(c, Stateful)},
             "global_rng": _global_rng_state(),

@@ -83,7 +83,7 @@ class TrackerContract(_Contract):
         assert isinstance(component, Tracker)
 
     def test_tracks_a_sequence_with_finite_poses(self, component):
-        for result in self._track(component, self.frames()):
+        for result in self._track(component, self.frames())[0]:
             assert isinstance(result, TrackResult)
             assert result.pose.shape == (4, 4) and result.pose.dtype == np.float64
             assert is_finite_pose(result.pose)
@@ -96,33 +96,33 @@ class TrackerContract(_Contract):
             pytest.skip(f"{type(component).__name__} is not Stateful: runs with it keep no checkpoints")
         frames = self.frames()
         half = len(frames) // 2
-        contexts = []
-        first = list(self._track(component, frames[:half], contexts))
+        _, carry = self._track(component, frames[:half])
         restored = self.make()
         try:
             restored.load_state_dict(decode(encode(component.state_dict())))
-            for a, b in zip(self._track(component, frames[half:], list(contexts)),
-                            self._track(restored, frames[half:], list(contexts)), strict=True):
-                np.testing.assert_array_equal(a.pose, b.pose)
-                assert a.is_keyframe == b.is_keyframe and a.tracking_lost == b.tracking_lost
+            expected, _ = self._track(component, frames[half:], carry)
+            got, _ = self._track(restored, frames[half:], carry)
         finally:
             restored.close()
-        assert first
+        assert expected
+        for a, b in zip(expected, got, strict=True):
+            np.testing.assert_array_equal(a.pose, b.pose)
+            assert a.is_keyframe == b.is_keyframe and a.tracking_lost == b.tracking_lost
 
     @staticmethod
-    def _track(tracker, frames, contexts: list | None = None):
-        """Track ``frames``, giving the tracker the context the pipeline would; ``contexts`` carries the
-        last one across calls."""
-        contexts = [] if contexts is None else contexts
-        context, kf_pose, kf_index = contexts[-1] if contexts else (TrackingContext(), None, None)
+    def _track(tracker, frames, carry=(TrackingContext(), None, None)):
+        """Track ``frames`` with the context the pipeline would give; returns the results and what
+        carries on to the next frame (context, last keyframe pose and index)."""
+        context, kf_pose, kf_index = carry
+        results = []
         for frame in frames:
             depth = DepthPrediction(frame.gt_depth) if frame.gt_depth is not None else None
             result = tracker.track(frame, depth, context)
-            yield result
+            results.append(result)
             if result.is_keyframe or kf_pose is None:
                 kf_pose, kf_index = result.pose, frame.index
             context = TrackingContext(previous_pose=result.pose, keyframe_pose=kf_pose, keyframe_index=kf_index)
-            contexts.append((context, kf_pose, kf_index))
+        return results, (context, kf_pose, kf_index)
 
 
 class DepthModelContract(_Contract):
