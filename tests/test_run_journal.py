@@ -134,3 +134,21 @@ def test_poses_are_written_exactly(tmp_path):
     pose = make_pose(np.eye(3), [np.pi, 1e-17, 1 / 3])
     line = json.loads(json.dumps({"p": [float(v) for v in pose[:3].reshape(12)]}))
     assert np.array_equal(np.array(line["p"]).reshape(3, 4), pose[:3])
+
+
+class StopsAtKeyframe(Sim3Backend):
+    """Ctrl-C (or SIGTERM, raised the same way) during a keyframe's work, after its frame is kept."""
+
+    def add_keyframe(self, keyframe):
+        if keyframe.id == 3:
+            raise KeyboardInterrupt
+        super().add_keyframe(keyframe)
+
+
+def test_a_stop_during_a_keyframes_work_still_journals_that_frame(street, tmp_path):
+    components = Components(tracker=GroundTruthTracker(min_translation_m=2.5), backend=StopsAtKeyframe())
+    result = Pipeline(components, [JournalCallback(tmp_path, street.intrinsics)]).run(street)
+    assert result.interrupted and result.frames[-1].is_keyframe and result.frames[-1].keyframe_id == 3
+    journal = read_journal(tmp_path)
+    assert len(journal.poses) == len(result.frames)
+    np.testing.assert_array_equal(journal.poses, result.poses())

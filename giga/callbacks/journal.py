@@ -46,6 +46,7 @@ class JournalCallback(Callback):
         self.intrinsics = intrinsics
         self._frames = self._updates = None
         self._lines = 0
+        self._journaled = 0  # records of result.frames written (revisions aside)
 
     def on_run_start(self, result) -> None:
         self.run_dir.mkdir(parents=True, exist_ok=True)
@@ -53,11 +54,17 @@ class JournalCallback(Callback):
         self._updates = (self.run_dir / KEYFRAME_UPDATES).open("w")
         if self.intrinsics is not None:
             write_intrinsics(self.run_dir, self.intrinsics)
-        for record in result.frames:  # a resumed run's, up to its checkpoint
-            self._write_frame(result, record)
+        self._catch_up(result)  # a resumed run's frames, up to its checkpoint
 
     def on_frame(self, result, record) -> None:
-        self._write_frame(result, record)
+        self._catch_up(result)
+
+    def _catch_up(self, result) -> None:
+        """Write the records not written yet: normally the newest one; at the run's end also one
+        kept just before a stop (SIGTERM, an error) arrived in its keyframe work, before its event."""
+        for record in result.frames[self._journaled:]:
+            self._write_frame(result, record)
+            self._journaled += 1
 
     def on_frames_revised(self, result, records) -> None:
         for record in records:
@@ -98,7 +105,10 @@ class JournalCallback(Callback):
         self._lines += 1
 
     def on_run_end(self, result) -> None:
-        self.close()
+        try:
+            self._catch_up(result)
+        finally:
+            self.close()
 
     def close(self) -> None:
         files, self._frames, self._updates = (self._frames, self._updates), None, None
