@@ -17,6 +17,9 @@ device: auto       # torch device of every network: auto (CUDA when present) | c
 mapping:
   window_recent: 4   # recent keyframes optimised with each new keyframe
   window_random: 2   # plus this many random past keyframes
+  asynchronous: auto # the map on its own thread beside tracking: auto = where it runs on CUDA (on CPU cores
+                     # a thread does not pay); false: in the caller (reproducible with any tracker)
+  max_behind: 2      # keyframes queued for the map before tracking waits for it
 
 resume: null       # a run folder: continue that run from its checkpoint (`giga resume=outputs/...`)
 

@@ -3,11 +3,12 @@
 ::
 
     frame -> depth.predict -> tracker.track -> FrameRecord
-      if keyframe: map.insert; backend.add_keyframe; loop.add_keyframe -> backend.add_loop
-                   backend.optimize -> PoseUpdates -> keyframe poses, map.apply_pose_updates
-                   map.optimize(window, renderer)
+      if keyframe: backend.add_keyframe; loop.add_keyframe -> backend.add_loop
+                   backend.optimize -> PoseUpdates -> keyframe poses
+                   to the map (on its own thread, see giga.map_worker): map.insert,
+                     map.apply_pose_updates, map.optimize(window, renderer)
     end of sequence: loop.drain (loops verified in the background) -> backend.add_loop, backend.optimize;
-      map.refine(every keyframe, renderer) (the final colour refinement, where the map has one)
+      the map's queue done; map.refine(every keyframe, renderer) (the final colour refinement)
       callbacks see every record, keyframe, loop and update
     every ``checkpoint.every_keyframes`` keyframes: the state of the run and of every component on disk
 
@@ -28,7 +29,7 @@ import sys
 import time
 import traceback
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -38,8 +39,8 @@ from giga.checkpoint import CheckpointError, CheckpointPlan, Stateful, save_chec
 from giga.geometry import inverse, is_finite_pose, pose_problem, project_to_se3, relative, se3_exp, se3_log
 from giga.interfaces import Backend, DepthModel, LoopDetector, MapRepresentation, Renderer, Tracker
 from giga.keyframe_store import KeyframeStore, OnDemand
-from giga.resources import release_free_memory
-from giga.types import Camera, Frame, Keyframe, LoopCandidate, PoseUpdates, TrackingContext, TrackResult
+from giga.map_worker import Corrections, KeyframeWork, Mapped, MapWorker
+from giga.types import Camera, Frame, Gaussians, Keyframe, LoopCandidate, PoseUpdates, TrackingContext, TrackResult
 
 log = logging.getLogger(__name__)
 
@@ -144,7 +145,11 @@ class RunResult:
 
 
 class Pipeline:
-    """Runs one sequence through the components. Build once, call ``run`` once."""
+    """Runs one sequence through the components. Build once, call ``run`` once.
+
+    ``map_asynchronous`` puts the map's work on its own thread (``giga.map_worker``), at most
+    ``map_max_behind`` keyframes behind tracking; by default it runs in the caller, in order.
+    """
 
     def __init__(
         self,
@@ -155,6 +160,8 @@ class Pipeline:
         seed: int = 0,
         heldout_every: int = 0,
         checkpoint: CheckpointPlan | None = None,
+        map_asynchronous: bool = False,
+        map_max_behind: int = 2,
     ):
         if window_recent < 1 or window_random < 0:
             raise ValueError("mapping.window_recent must be >= 1 and mapping.window_random >= 0")
@@ -167,6 +174,9 @@ class Pipeline:
         self.window_random = window_random
         self.rng = random.Random(seed)
         self.checkpoint = checkpoint if checkpoint is not None and self._can_checkpoint() else None
+        self._mapper = None if components.map is None else MapWorker(components.map, components.renderer,
+                                                                     map_asynchronous, map_max_behind)
+        self._corrections: list[PoseUpdates] = []  # the backend's, not yet sent to the map
 
     def _can_checkpoint(self) -> bool:
         for group, component in self.c.items():
@@ -199,6 +209,8 @@ class Pipeline:
                     drained = self.c.loop.drain()
                 self._loops(drained, result)
                 self._optimize(result)
+            self._send_to_map(Corrections(tuple(self._corrections)), result)
+            self._settle_map(result, "map_catch_up")  # how far behind the last frame the map was
             self._refine(result)
         except BaseException as exc:  # keep what was computed; the caller writes it out
             result.error = f"{type(exc).__name__}: {exc}"
@@ -206,6 +218,8 @@ class Pipeline:
             result.interrupted = not isinstance(exc, Exception)  # Ctrl-C: the caller exits 130
             log.error("run stopped after %d frames: %s", len(result.frames), result.error)
         finally:
+            if self._mapper is not None:  # a stopped run drops the keyframes queued for the map
+                self._collect(self._mapper.close(cancel=result.error is not None), result)
             result.wall_s = time.perf_counter() - self._started
             self._emit("on_run_end", result)
         return result
@@ -331,25 +345,24 @@ class Pipeline:
 
     def _map_hooks(self) -> dict[str, Any]:
         """The context's map hooks (``render``, ``gaussians``, ``rasterize``); empty without a map."""
-        if self.c.map is None or self.c.renderer is None:
+        if self._mapper is None or self.c.renderer is None:
             return {}
-        m, r = self.c.map, self.c.renderer
+        mapper, r = self._mapper, self.c.renderer
 
         def render(pose: np.ndarray, intrinsics):
             camera = Camera(pose, intrinsics)
-            return r.render(m.gaussians_for(camera), camera)
+            with mapper.reading() as m:
+                return r.render(m.gaussians_for(camera), camera)
 
         def gaussians(pose: np.ndarray, intrinsics):
-            return m.gaussians_for(Camera(pose, intrinsics))
+            with mapper.reading() as m:  # a copy: the map's next step changes its tensors in place
+                return _detached(m.gaussians_for(Camera(pose, intrinsics)))
 
         return {"render": render, "gaussians": gaussians, "rasterize": r.render}
 
     # -- one keyframe ----------------------------------------------------------------------
     def _keyframe(self, kf: Keyframe, result: RunResult) -> None:
         self._emit("on_keyframe", result, kf)
-        if self.c.map is not None:
-            with _timed(result, "mapping"):
-                self.c.map.insert(kf)
         if self.c.backend is not None:
             self.c.backend.add_keyframe(kf)
         if self.c.loop is not None:
@@ -357,11 +370,34 @@ class Pipeline:
                 candidates = self.c.loop.add_keyframe(kf)
             self._loops(candidates, result)
         self._optimize(result)
-        if self.c.map is not None and self.c.renderer is not None:
-            with _timed(result, "mapping"):
-                losses = self.c.map.optimize(self._window(result), self.c.renderer)
-            result.map_stats.append({"keyframe": kf.id, **(losses or {}), **self.c.map.stats()})
-        release_free_memory()  # what a keyframe's work freed, so that memory follows the data
+        window = tuple(self._window(result)) if self._mapper is not None and self.c.renderer is not None else ()
+        self._send_to_map(KeyframeWork(kf, tuple(self._corrections), window), result)
+
+    # -- the map's queue ---------------------------------------------------------------------------
+    def _send_to_map(self, work: KeyframeWork | Corrections, result: RunResult) -> None:
+        self._corrections = []
+        if self._mapper is None or (isinstance(work, Corrections) and not work.updates):
+            return
+        with self._waiting(result, "mapping_wait"):
+            done = self._mapper.send(work)
+        self._collect(done, result)
+
+    def _settle_map(self, result: RunResult, stage: str = "mapping_wait") -> None:
+        if self._mapper is not None:
+            with self._waiting(result, stage):
+                done = self._mapper.settle()
+            self._collect(done, result)
+
+    def _waiting(self, result: RunResult, stage: str) -> contextlib.AbstractContextManager:
+        """Time tracking spends waiting for the map's thread (inline, that time is ``mapping``)."""
+        return _timed(result, stage) if self._mapper.asynchronous else contextlib.nullcontext()
+
+    @staticmethod
+    def _collect(done: list[Mapped], result: RunResult) -> None:
+        for step in done:
+            result.stage_s["mapping"] = result.stage_s.get("mapping", 0.0) + step.seconds
+            if step.stats is not None:
+                result.map_stats.append(step.stats)
 
     def _refine(self, result: RunResult) -> None:
         if self.c.map is None or self.c.renderer is None or not result.keyframes:
@@ -395,8 +431,7 @@ class Pipeline:
             return
         for kf_id, pose in zip(updates.keyframe_ids, updates.new_poses, strict=True):
             result.keyframe_poses[kf_id] = np.array(pose, dtype=np.float64)
-        if self.c.map is not None:
-            self.c.map.apply_pose_updates(updates)
+        self._corrections.append(updates)  # the map applies them in order with its next message
         self._emit("on_pose_updates", result, updates)
 
     def _window(self, result: RunResult) -> list[Keyframe]:
@@ -424,6 +459,7 @@ class Pipeline:
     def _save_checkpoint(self, result: RunResult, next_index: int) -> None:
         """Like a callback, a checkpoint that cannot be written (a full disk) only switches checkpoints
         off: the run goes on, and the last checkpoint written stays whole."""
+        self._settle_map(result)  # the map's state is that of every keyframe so far
         try:
             with _timed(result, "checkpoint"):
                 save_checkpoint(self.checkpoint.path, self.state(result, next_index))
@@ -448,7 +484,8 @@ class Pipeline:
         self._non_keyframes, self.rng = state["pipeline"]["non_keyframes"], state["pipeline"]["rng"]
         _set_global_rng_state(state["global_rng"])
         if self.c.map is not None and self.c.renderer is not None:
-            # A map is handed the renderer by optimize, and its next insert needs it.
+            # A map is handed the renderer by optimize, and its next insert needs it (before the
+            # map's thread starts).
             self.c.map.optimize([], self.c.renderer)
 
     def _emit(self, event: str, *args) -> None:
@@ -473,6 +510,10 @@ def _timed(result: RunResult, stage: str) -> Iterator[None]:
         yield
     finally:
         result.stage_s[stage] = result.stage_s.get(stage, 0.0) + time.perf_counter() - start
+
+
+def _detached(g: Gaussians) -> Gaussians:
+    return Gaussians(**{f.name: getattr(g, f.name).detach().clone() for f in fields(g)})
 
 
 def _global_rng_state() -> dict:

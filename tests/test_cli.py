@@ -94,6 +94,8 @@ def test_unknown_option_lists_the_valid_ones(tmp_path):
         (["tracker.no_such_key=1"], "no_such_key"),
         (["data=kitti", "data.root=/tmp", "depth=gt"], "sequences"),
         (["eval.max_lost_fraction=2"], "eval.max_lost_fraction"),
+        (["mapping.asynchronous=sometimes"], "mapping.asynchronous must be auto, true or false"),
+        (["mapping.max_behind=0"], "mapping.max_behind must be an integer >= 1"),
     ],
 )
 def test_config_errors_are_one_clear_line(tmp_path, args, needle):

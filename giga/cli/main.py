@@ -84,6 +84,7 @@ def run(cfg: DictConfig) -> dict:
     dataset = instantiate(cfg.data, "data")
     keyframes = _keyframe_store(cfg, dataset, run_dir)
     plan = _checkpoint_plan(cfg, run_dir)
+    map_asynchronous = _map_asynchronous(cfg)
     components, fallbacks = build_components(cfg, choices, _recompose(hydra_cfg), dataset)
     callbacks, claim, result = [], None, None
     previous_sigterm = signal.signal(signal.SIGTERM, _terminate)
@@ -98,7 +99,8 @@ def run(cfg: DictConfig) -> dict:
         if cfg.get("logger"):
             callbacks.append(instantiate(cfg.logger, "logger", dir=str(run_dir)))
         pipeline = Pipeline(components, callbacks, cfg.mapping.window_recent, cfg.mapping.window_random, cfg.seed,
-                            heldout_every=cfg.eval.heldout_every, checkpoint=plan)
+                            heldout_every=cfg.eval.heldout_every, checkpoint=plan,
+                            map_asynchronous=map_asynchronous, map_max_behind=cfg.mapping.max_behind)
         log.info("giga: %d frames of %s -> %s", len(dataset), choices.get("data"), run_dir)
         if resume is not None:
             log.info("resuming from %s: frames %d-%d are done", run_dir / CHECKPOINT, 0, resume["next_index"] - 1)
@@ -170,6 +172,23 @@ def _checkpoint_plan(cfg: DictConfig, run_dir: Path):
     if not isinstance(every, int) or isinstance(every, bool) or every < 0:
         raise ConfigError(f"checkpoint.every_keyframes must be an integer >= 0 (0: no checkpoints), got {every!r}")
     return CheckpointPlan(run_dir / CHECKPOINT, every, {"config": _config_text(cfg)}) if every else None
+
+
+def _map_asynchronous(cfg: DictConfig) -> bool:
+    """``mapping.asynchronous``: ``auto`` puts the map on its own thread only where its work runs on
+    a GPU. On CPU cores that tracking already keeps busy a second thread only time-slices them
+    (docs/benchmarks.md, "Mapping beside tracking")."""
+    from giga.device import resolve_device
+    from giga.errors import ConfigError
+
+    value, behind = cfg.mapping.get("asynchronous", "auto"), cfg.mapping.get("max_behind", 2)
+    if not isinstance(behind, int) or isinstance(behind, bool) or behind < 1:
+        raise ConfigError(f"mapping.max_behind must be an integer >= 1 (keyframes queued for the map), got {behind!r}")
+    if isinstance(value, bool):
+        return value
+    if value != "auto":
+        raise ConfigError(f"mapping.asynchronous must be auto, true or false, got {value!r}")
+    return resolve_device(cfg.device).type == "cuda"
 
 
 def _config_text(cfg: DictConfig) -> str:

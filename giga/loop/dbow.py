@@ -28,8 +28,8 @@ from giga.loop.nms import suppressed
 from giga.loop.structure import LoopView, keyframe_structure
 from giga.loop.verify import Verification, VerifySettings, verify
 from giga.loop.vocabulary import BowVector, Vocabulary, l1_score
-from giga.loop.worker import BackgroundWorker
 from giga.types import Keyframe, LoopCandidate
+from giga.worker import BackgroundWorker
 
 log = logging.getLogger(__name__)
 

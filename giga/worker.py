@@ -1,8 +1,10 @@
-"""Runs a per-keyframe job on a background thread so that the front end does not wait for it.
+"""Runs a per-keyframe job on a background thread so that the front end does not wait for it (the
+loop detector's and the map's).
 
-OpenCV and numpy release the GIL, so a thread overlaps tracking. Results are collected as they
-come; ``drain`` waits for the queue to empty. An exception in the job is raised again in the
-caller at its next call, never lost.
+OpenCV, numpy and torch release the GIL, so a thread overlaps tracking. Results are collected as
+they come; ``drain`` waits for the queue to empty. An exception in the job is raised again in the
+caller at its next call, never lost. ``close(cancel=True)`` drops what is queued and waits only
+for the item in hand (a run stopped by Ctrl-C, SIGTERM or an error).
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ _STOP = object()
 
 class BackgroundWorker:
     def __init__(self, job: Callable[[Any], list], name: str = "giga-loop", max_pending: int = 8):
+        if max_pending < 1:
+            raise ValueError(f"max_pending must be >= 1, got {max_pending}")
         self._job, self._name = job, name
         # bounded: a caller far ahead of the job waits, rather than queueing whole keyframes without end
         self._queue: queue.Queue = queue.Queue(maxsize=max_pending)
@@ -24,6 +28,7 @@ class BackgroundWorker:
         self._lock = threading.Lock()
         self._error: BaseException | None = None
         self._thread: threading.Thread | None = None
+        self._cancelled = False
 
     def submit(self, item: Any) -> list:
         """Queue ``item`` (waiting while ``max_pending`` are queued); return the results finished
@@ -32,7 +37,7 @@ class BackgroundWorker:
         if self._thread is None:
             self._thread = threading.Thread(target=self._run, name=self._name, daemon=True)
             self._thread.start()
-        done = self._take()
+        done = self.take()
         self._queue.put(item)
         return done
 
@@ -41,7 +46,7 @@ class BackgroundWorker:
         if self._thread is not None:
             self._queue.join()
         self._raise()
-        return self._take()
+        return self.take()
 
     def settled(self) -> list:
         """Wait until every queued item is processed; return the results not yet collected, leaving
@@ -57,13 +62,18 @@ class BackgroundWorker:
         with self._lock:
             self._done.extend(results)
 
-    def close(self) -> None:
+    def close(self, cancel: bool = False) -> None:
+        """Stop the thread once the queue is done, or with ``cancel`` once the item in hand is: the
+        queued ones are dropped. Results finished before stay for ``take``."""
         if self._thread is not None:
-            self._queue.put(_STOP)
+            self._cancelled = cancel
+            self._queue.put(_STOP)  # never waits long when cancelled: the thread skips what is queued
             self._thread.join()
             self._thread = None
+            self._cancelled = False
 
-    def _take(self) -> list:
+    def take(self) -> list:
+        """The results finished and not yet collected, without waiting (after ``close``)."""
         with self._lock:
             out, self._done = self._done, []
         return out
@@ -79,7 +89,7 @@ class BackgroundWorker:
             try:
                 if item is _STOP:
                     return
-                if self._error is None:  # after a failure, skip the rest until the caller has seen it
+                if self._error is None and not self._cancelled:  # after a failure, skip the rest until seen
                     results = self._job(item)
                     with self._lock:
                         self._done.extend(results)

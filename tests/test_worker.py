@@ -1,4 +1,4 @@
-"""The background worker of the loop detector: results in order, failures surface, clean stop."""
+"""The background worker (loop detector, map): results in order, failures surface, clean stop, cancel."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import threading
 
 import pytest
 
-from giga.loop.worker import BackgroundWorker
+from giga.worker import BackgroundWorker
 
 
 def test_results_come_back_in_order_and_drain_waits_for_all():
@@ -56,3 +56,28 @@ def test_a_caller_far_ahead_waits_for_the_job():
     fourth.join(5)
     assert not fourth.is_alive() and worker.drain() == [1, 2, 3, 4]
     worker.close()
+
+
+def test_cancel_drops_what_is_queued_and_keeps_what_was_done():
+    gate, started, ran = threading.Event(), threading.Event(), []
+
+    def job(item):
+        started.set()
+        gate.wait(5)
+        ran.append(item)
+        return [item]
+
+    worker = BackgroundWorker(job, max_pending=4)
+    for item in (1, 2, 3):
+        worker.submit(item)
+    assert started.wait(5)
+    threading.Timer(0.2, gate.set).start()  # the item in hand finishes after close was called
+    worker.close(cancel=True)
+    assert ran == [1] and worker.take() == [1]
+    assert worker.submit(4) == [] and worker.drain() == [4]  # a closed worker starts again when used
+    worker.close()
+
+
+def test_max_pending_must_be_positive():
+    with pytest.raises(ValueError, match="max_pending must be >= 1"):
+        BackgroundWorker(lambda item: [item], max_pending=0)
