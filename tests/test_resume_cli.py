@@ -75,6 +75,8 @@ def test_resume_refuses_what_it_cannot_continue_in_one_sentence(tmp_path):
     (tmp_path / "checkpoint.pt").write_bytes(b"not a checkpoint")
     (tmp_path / ".hydra").mkdir()
     (tmp_path / ".hydra" / "overrides.yaml").write_text("- data.n_frames=3\n- tracker=gt\n")
+    (tmp_path / "metrics.json").write_text('{"status": "interrupted"}\n')
     cut = run_cli("giga", f"resume={tmp_path}", cwd=tmp_path)
     assert cut.returncode == 2 and "Traceback" not in cut.stderr
     assert "is not a readable giga checkpoint" in cut.stderr
+    assert read_metrics(tmp_path)["status"] == "interrupted"  # a refused resume leaves the run as it was

@@ -57,6 +57,7 @@ def run_giga(run_dir: Path, overrides: list[str], contended: bool) -> dict:
     return {
         "wall_s": round(wall, 1),
         "cpu_s": round((after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), 1),
+        "tracker": metrics["components"]["tracker"],  # with DISK+LightGlue's precision path
         "stage_s": metrics["stage_s"],
         "map_catch_up_s": metrics["stage_s"].get("map_catch_up"),
         "exit_after_last_output_s": round(ended - (run_dir / "metrics.json").stat().st_mtime, 2),

@@ -1,6 +1,7 @@
 """Memory and time per frame along a long drive: does a run stay the size and speed it started at?
 
-Runs ``giga`` on the embedded city drive (``data=synthetic_city``, 160x48) with the map, the loop
+Runs ``giga`` on the embedded city drive (``data=synthetic_city``, 160x48; ``--data synthetic``: the
+street, which grows with the frames and so leaves its past behind) with the map, the loop
 detector and the backend on, and reads the run's ``resources.jsonl``. Per ``--chunk`` frames it
 prints the peak resident memory and the wall time per frame, and the ratio of the last chunk to
 the second (the first holds start-up: imports, the compile cache, the first keyframes); the issue's
@@ -9,7 +10,7 @@ keeps the benchmark about the runtime rather than the tracker's drift, and the k
 mapping steps are set so that 20,000 frames fit in about half an hour on 2 cores. A PNG of both
 curves is written beside the JSON record.
 
-    python experiments/bench/bench_long_run.py [--frames 20000] [--chunk 1000] [override ...]
+    python experiments/bench/bench_long_run.py [--frames 20000] [--chunk 1000] [--data synthetic] [override ...]
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from pathlib import Path
 
 from _common import report
 
-DEFAULTS = ["data=synthetic_city", "data.width=160", "data.height=48", "tracker=gt", "tracker.min_translation_m=8",
+DEFAULTS = ["data.width=160", "data.height=48", "tracker=gt", "tracker.min_translation_m=8",
             "map.iterations=1", "map.refine_iterations=0", "eval.image_metrics=false", "output.save_map=false",
             "output.progress=log"]
 
@@ -66,12 +67,15 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--frames", type=int, default=20000)
     parser.add_argument("--chunk", type=int, default=1000)
+    parser.add_argument("--data", default="synthetic_city", help="the embedded drive: synthetic_city (a 300 m "
+                        "city driven round and round) or synthetic (a street that grows with the frames)")
     parser.add_argument("overrides", nargs="*", help="more giga overrides (after the benchmark's own)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         run_dir = Path(tmp) / "run"
-        command = [sys.executable, "-m", "giga.cli.main", *DEFAULTS, f"data.n_frames={args.frames}",
-                   f"output.resources_every={min(100, args.chunk)}", *args.overrides, f"hydra.run.dir={run_dir}"]
+        command = [sys.executable, "-m", "giga.cli.main", f"data={args.data}", *DEFAULTS,
+                   f"data.n_frames={args.frames}", f"output.resources_every={min(100, args.chunk)}", *args.overrides,
+                   f"hydra.run.dir={run_dir}"]
         done = subprocess.run(command, capture_output=True, text=True)
         if done.returncode:
             sys.exit(f"giga failed ({done.returncode}):\n{done.stderr[-3000:]}")
@@ -86,7 +90,8 @@ def main() -> None:
     out.mkdir(exist_ok=True)
     plot(rows, out / "long_run.png")
     report("long_run", {
-        "frames": args.frames, "overrides": DEFAULTS + args.overrides, "load_average": os.getloadavg(),
+        "frames": args.frames, "data": args.data, "overrides": DEFAULTS + args.overrides,
+        "load_average": os.getloadavg(),
         "ratio_peak_memory_last_over_second_chunk": round(last["peak_rss_mb"] / second["peak_rss_mb"], 3),
         "ratio_ms_per_frame_last_over_second_chunk": round(last["ms_per_frame"] / second["ms_per_frame"], 3),
         "ate_rmse_m": metrics.get("ate_rmse"), "n_keyframes": metrics.get("n_keyframes"),

@@ -121,7 +121,9 @@ def run(cfg: DictConfig) -> dict:
         if (result is not None and result.completed) or not (run_dir / CHECKPOINT).is_file():
             (run_dir / CHECKPOINT).unlink(missing_ok=True)  # nothing left to resume
             shutil.rmtree(run_dir / SPILL_DIR, ignore_errors=True)
-        if claim is not None:
+        if claim is not None and result is None:  # a run that never started leaves the metrics as they were
+            claim.abandon()
+        elif claim is not None:
             claim.release()
         signal.signal(signal.SIGTERM, previous_sigterm)
     code = exit_code(metrics["status"])
@@ -293,8 +295,7 @@ def _summary(metrics: dict, run_dir: Path, code: int) -> None:
         f"  PSNR {fmt(metrics.get('psnr'), ' dB')}  SSIM {fmt(metrics.get('ssim'))}  LPIPS {fmt(metrics.get('lpips'))}",
         "  time: " + (", ".join(f"{stage} {seconds:.1f} s" for stage, seconds in metrics.get("stage_s", {}).items())
                       or "n/a") + f" (wall {fmt(metrics.get('wall_s'), ' s')})",
-        "  components: " + ", ".join(f"{g}={(c or 'none').rsplit('.', 1)[-1]}"
-                                     for g, c in metrics["components"].items()),
+        "  components: " + ", ".join(f"{g}={_short_name(c)}" for g, c in metrics["components"].items()),
     ]
     for group, f in metrics.get("fallbacks", {}).items():
         lines.append(f"  fallback: {group}={f['requested']} -> {f['used']} ({f['reason']})")
@@ -307,6 +308,14 @@ def _summary(metrics: dict, run_dir: Path, code: int) -> None:
         lines.append(f"  skipped {metrics['skipped_frames']} unreadable frames (listed in metrics.json)")
     lines.append(f"  outputs: {run_dir}")
     print("\n".join(lines), flush=True)
+
+
+def _short_name(description: str | None) -> str:
+    """``giga.loop.dbow.DBoWLoopDetector(8290 words)`` -> ``DBoWLoopDetector(8290 words)``."""
+    if description is None:
+        return "none"
+    name, paren, rest = description.partition("(")
+    return name.rsplit(".", 1)[-1] + paren + rest
 
 
 def _app(cfg: DictConfig) -> None:

@@ -76,13 +76,26 @@ def _frame_indices(stamps: np.ndarray, query: np.ndarray, path: Path) -> np.ndar
 class RunClaim:
     """The lock a run holds on its folder for as long as it lives."""
 
-    def __init__(self, fd: int):
+    def __init__(self, fd: int, metrics: Path, previous: bytes | None):
         self._fd: int | None = fd
+        self._metrics, self._previous = metrics, previous
 
     def release(self) -> None:
         if self._fd is not None:
             os.close(self._fd)  # closing the descriptor drops the lock
             self._fd = None
+
+    def abandon(self) -> None:
+        """Release a folder whose run never started (a refused resume, a logger that cannot start):
+        its metrics.json goes back to what it said before the claim, or away if there was none."""
+        if self._fd is None:
+            return
+        if self._previous is None:
+            self._metrics.unlink(missing_ok=True)
+        else:
+            with replacing(self._metrics) as tmp:
+                tmp.write_bytes(self._previous)
+        self.release()
 
 
 def claim_run_dir(run_dir: str | Path, resuming: bool = False) -> RunClaim:
@@ -111,9 +124,10 @@ def claim_run_dir(run_dir: str | Path, resuming: bool = False) -> RunClaim:
         raise ConfigError(problem)
     os.ftruncate(fd, 0)
     os.write(fd, f"{os.getpid()}\n".encode())
+    previous = (run_dir / METRICS).read_bytes() if (run_dir / METRICS).is_file() else None
     write_json(run_dir / METRICS, {"status": "running", "pid": os.getpid(),
                                    "started": datetime.now(timezone.utc).isoformat(timespec="seconds")})
-    return RunClaim(fd)
+    return RunClaim(fd, run_dir / METRICS, previous)
 
 
 def fresh_run_dir(base: str) -> str:

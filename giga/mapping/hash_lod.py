@@ -24,6 +24,12 @@ the anchor point, which distorts an anchor's Gaussians under a Sim(3) correction
 snapped to voxel centres (that would move them by up to half a coarse voxel); the hash tables are
 rebuilt from their new voxels, and anchors of one level that now share a voxel are merged into one
 (parameters and Adam state averaged, the oldest creating keyframe kept); the reference keeps both.
+
+With ``resident_anchors`` (not the paper's: it keeps every anchor in memory) a long drive's map
+stays that size in memory: beyond it, the anchors farther than ``page_distance`` from every camera
+at work go to disk (``giga.mapping.pages``), and come back, with the loop corrections made
+meanwhile, once a camera is within half that distance of them. Pages move only where no step is
+in flight (before an insert, an optimisation, each refinement view, a render for a camera).
 """
 
 from __future__ import annotations
@@ -44,6 +50,7 @@ from giga.mapping.fitting import Decoded, fit, torch_threads
 from giga.mapping.keyframes import KeyframeRows, corrected_batches
 from giga.mapping.lod import frustum_visible, lod_mask
 from giga.mapping.losses import LossWeights, mapping_loss, refine_loss
+from giga.mapping.pages import AnchorPages
 from giga.mapping.params import ParamSet
 from giga.mapping.patches import pixel_patches
 from giga.mapping.ply import load_ply, save_ply
@@ -55,6 +62,11 @@ from giga.types import Camera, Gaussians, Keyframe, PoseUpdates
 __all__ = ["HashLoDMap", "load_ply"]
 
 COVERAGE_DEPTH = 0.2  # a point this much (relative) in front of the rendered surface is new
+# Pages: anchors leave beyond page_distance, one page per cell of that width, and a page comes back
+# when a camera is within half of it of one of its points: what just left does not come straight back.
+PAGE_CELL, PAGE_BACK = 1.0, 0.5
+PAGE_LOW_WATER = 0.6  # over budget, anchors go out until this share of it is left (not one page a keyframe) ...
+PAGE_MIN_SHARE = 0.1  # ... and only when at least this share of it can go (else memory is rewritten for a few)
 
 
 def level_config(voxel_sizes, bands, levels: int | None) -> tuple[list[float], list[float]]:
@@ -76,7 +88,7 @@ def level_config(voxel_sizes, bands, levels: int | None) -> tuple[list[float], l
 class HashLoDMap(MapRepresentation, Stateful):
     """Hierarchical hash level-of-detail Gaussian map (GigaSLAM; one level is Scaffold-GS-like)."""
 
-    STATE = ("params", "keyframes", "positions", "levels", "keyframe_ids", "_tables", "_last_view")
+    STATE = ("params", "keyframes", "positions", "levels", "keyframe_ids", "_tables", "_last_view", "_pages")
     TRANSIENT = ("decoder", "_views", "_renderer")  # the decoder's weights are dense entries of params
 
     def __init__(
@@ -114,6 +126,8 @@ class HashLoDMap(MapRepresentation, Stateful):
         lr_base_color: float = 0.01,
         lr_exposure: float = 0.001,
         update_batch: int = 1 << 16,
+        resident_anchors: int | None = None,
+        page_distance: float = 400.0,
         threads: int | None = None,
         cpu_fallback: str | None = None,
         device: str = "auto",
@@ -139,6 +153,11 @@ class HashLoDMap(MapRepresentation, Stateful):
         self._renderer: Renderer | None = None  # the last optimize call's, for coverage_alpha
         self.iterations, self.update_batch, self.seed = int(iterations), int(update_batch), int(seed)
         self.refine_iterations = int(refine_iterations)
+        if (resident_anchors is not None and resident_anchors < 1) or page_distance <= 0:
+            raise ConfigError(f"map.resident_anchors must be >= 1 or null (all in memory) and map.page_distance > 0, "
+                              f"got {resident_anchors} and {page_distance}")
+        self.resident_anchors, self.page_distance = resident_anchors, float(page_distance)
+        self._pages = AnchorPages()
         self.threads = threads
         self.weights = LossWeights(lambda_l1, lambda_dssim, lambda_depth, lambda_iso, lambda_smooth)
         self.lr_offset, self.lr_offset_final, self.lr_offset_steps = lr_offset, lr_offset_final, lr_offset_steps
@@ -168,6 +187,7 @@ class HashLoDMap(MapRepresentation, Stateful):
     # -- growth ------------------------------------------------------------------------------------
     def insert(self, keyframe: Keyframe) -> None:
         self.keyframes.register(keyframe)
+        self._fit_budget(keyframe.pose[None, :3, 3])
         points = keyframe_points(keyframe, self.render_width, self.pixel_subsample, self.seed, self.sky_distance,
                                  self.fill_landmarks)
         if points is None:
@@ -272,6 +292,7 @@ class HashLoDMap(MapRepresentation, Stateful):
         return Decoded(gaussians, {"anchor": idx, **self.keyframes.trainable_rows(view.keyframe_id)})
 
     def gaussians_for(self, camera: Camera) -> Gaussians:
+        self._fit_budget(camera.world_T_cam[None, :3, 3])
         with torch.no_grad():
             idx = self.select(camera)
             row = self.keyframes.nearest(camera.world_T_cam[:3, 3])
@@ -301,6 +322,8 @@ class HashLoDMap(MapRepresentation, Stateful):
     def optimize(self, keyframes: Sequence[Keyframe], renderer: Renderer) -> dict[str, Any]:
         self._renderer = renderer
         views = [self._views.view(self.keyframes.register(kf)) for kf in keyframes]
+        if views:
+            self._fit_budget(np.stack([kf.pose[:3, 3] for kf in keyframes]))
         if not len(self.positions) or not views:
             return {"iterations": 0, "rolled_back": 0}
         with torch_threads(self.threads):
@@ -316,7 +339,9 @@ class HashLoDMap(MapRepresentation, Stateful):
         rng = np.random.default_rng([self.seed, self.params.n_steps])
 
         def batch(i: int) -> list[View]:  # one keyframe at a time: a long run's keyframes never all in memory
-            return [self._views.view(self.keyframes.register(keyframes[int(rng.integers(len(keyframes)))]))]
+            kf = self.keyframes.register(keyframes[int(rng.integers(len(keyframes)))])
+            self._fit_budget(kf.pose[None, :3, 3])
+            return [self._views.view(kf)]
 
         with torch_threads(self.threads):
             return fit(batch, self._decode_view, self._refine_loss, renderer, self.params, iterations,
@@ -327,6 +352,8 @@ class HashLoDMap(MapRepresentation, Stateful):
         self.keyframes.follow(updates)
         for idx, T in corrected_batches(updates, self.keyframe_ids, self.update_batch):
             self._move(idx, T)
+        if len(self._pages):  # anchors on disk: their points now, the anchors when they come back
+            self._pages.follow(np.asarray(updates.keyframe_ids), updates.corrections(), np.asarray(self.voxel_sizes))
         self._revoxelise()
 
     def _move(self, idx: torch.Tensor, T: torch.Tensor) -> None:
@@ -354,6 +381,7 @@ class HashLoDMap(MapRepresentation, Stateful):
             ids, _ = table.insert(coords)
             group[idx] = torch.as_tensor(ids, device=self.device) + n_groups
             n_groups += len(table)
+            table.insert(self._pages.voxels(level))  # taken by anchors on disk (where they were when they left)
             self._tables.append(table)
         if n_groups == len(self.positions):
             return
@@ -367,8 +395,9 @@ class HashLoDMap(MapRepresentation, Stateful):
     # -- figures and export ------------------------------------------------------------------------
     def stats(self) -> dict[str, Any]:
         return {
-            "n_anchors": len(self.positions),
-            "n_anchors_per_level": torch.bincount(self.levels, minlength=len(self.voxel_sizes)).tolist(),
+            "n_anchors": len(self.positions) + self._pages.n_anchors,
+            "n_anchors_per_level": torch.bincount(self.levels, minlength=len(self.voxel_sizes)).tolist(),  # in memory
+            **({"n_anchors_on_disk": self._pages.n_anchors} if self.resident_anchors is not None else {}),
             "n_keyframes": len(self.keyframes),
             **self._last_view,
         }
@@ -380,8 +409,12 @@ class HashLoDMap(MapRepresentation, Stateful):
         with torch.no_grad():
             for start in range(0, len(self.positions), self.update_batch):
                 idx = torch.arange(start, min(start + self.update_batch, len(self.positions)), device=self.device)
-                rows = self.keyframes.rows(self.keyframe_ids[idx])
-                parts.append(self.decode(idx, self.keyframes.centres[rows], self.params["appearance"][rows]))
+                parts.append(self._decode_as_made(idx))
+            for key in self._pages.keys():  # one page in memory at a time; on disk it stays as it was
+                first = len(self.positions)
+                self._page_in(self._pages.read(key, remove=False))
+                parts.append(self._decode_as_made(torch.arange(first, len(self.positions), device=self.device)))
+                self._keep_rows(torch.arange(first, device=self.device))
         if not parts:
             empty = torch.zeros(0, 3, device=self.device)
             return Gaussians(empty, torch.zeros(0, 4, device=self.device), empty, torch.zeros(0, device=self.device),
@@ -389,6 +422,80 @@ class HashLoDMap(MapRepresentation, Stateful):
         return Gaussians(*(torch.cat([getattr(p, f) for p in parts]) for f in
                            ("means", "quats", "scales", "opacities", "colors")))
 
+    def _decode_as_made(self, idx: torch.Tensor) -> Gaussians:
+        rows = self.keyframes.rows(self.keyframe_ids[idx])
+        return self.decode(idx, self.keyframes.centres[rows], self.params["appearance"][rows])
+
     def save(self, path: str) -> None:
         """A 3DGS PLY of ``all_gaussians()`` (read it back with ``load_ply``)."""
         save_ply(path, self.all_gaussians())
+
+    def close(self) -> None:
+        self._pages.close()
+
+    # -- anchors in memory and on disk -------------------------------------------------------------
+    def _fit_budget(self, centres: np.ndarray) -> None:
+        """Where no step is in flight: the pages near ``centres`` [m, 3] (the cameras about to be
+        used) back into memory; then, over ``resident_anchors``, the anchors farthest from them out."""
+        if self.resident_anchors is None:
+            return
+        for key in self._pages.near(centres, PAGE_BACK * self.page_distance):
+            self._page_in(self._pages.read(key))  # its voxels never left the tables: nothing to rebuild
+        excess = len(self.positions) - int(PAGE_LOW_WATER * self.resident_anchors)
+        if len(self.positions) <= self.resident_anchors or excess <= 0:
+            return
+        c = torch.as_tensor(centres, dtype=torch.float32, device=self.device)
+        distance = torch.cdist(self.positions, c).amin(dim=1)  # [N] to the nearest camera
+        far = torch.nonzero(distance > self.page_distance).squeeze(1)
+        out = far[torch.argsort(distance[far], descending=True)[:excess]]
+        if len(out) < PAGE_MIN_SHARE * self.resident_anchors:
+            return  # (nearly) everything is near the cameras at work: the budget gives way
+        cells = torch.floor(self.positions[out] / (PAGE_CELL * self.page_distance)).to(torch.int64)
+        _, cell = torch.unique(cells, dim=0, return_inverse=True)
+        self._page_out(out, cell)  # their voxels stay taken in the tables
+
+    def _page_out(self, idx: torch.Tensor, cell: torch.Tensor | None = None) -> None:
+        """Anchors ``idx`` to disk, one page per distinct ``cell`` [n] (default: one page)."""
+        cell = torch.zeros(len(idx), dtype=torch.int64, device=self.device) if cell is None else cell
+        for c in torch.unique(cell):
+            rows = idx[cell == c]
+            content = {"positions": self.positions[rows], "levels": self.levels[rows],
+                       "keyframe_ids": self.keyframe_ids[rows]}
+            made_by = torch.unique(self.keyframe_ids[rows])
+            content["pose_ids"] = made_by
+            content["poses"] = torch.as_tensor(np.stack([self.keyframes.poses[int(k)] for k in made_by.tolist()]))
+            for name, (value, m, v, t) in self.params.take("anchor", rows).items():
+                content.update({f"{name}/value": value, f"{name}/m": m, f"{name}/v": v, f"{name}/t": t})
+            points = self.positions[rows].double().cpu().numpy()
+            levels = self.levels[rows].cpu().numpy()
+            eps = np.asarray(self.voxel_sizes)[levels][:, None]
+            voxels = np.concatenate([levels[:, None], np.floor(points / eps).astype(np.int64)], axis=1)
+            self._pages.write(content, points, voxels, self.keyframe_ids[rows].cpu().numpy())
+        keep = torch.ones(len(self.positions), dtype=torch.bool, device=self.device)
+        keep[idx] = False
+        self._keep_rows(torch.nonzero(keep).squeeze(1))
+
+    def _keep_rows(self, kept: torch.Tensor) -> None:
+        self.params.keep("anchor", kept)
+        self.positions, self.levels, self.keyframe_ids = (x[kept] for x in (self.positions, self.levels,
+                                                                            self.keyframe_ids))
+
+    def _page_in(self, content: dict[str, torch.Tensor]) -> None:
+        """A page's anchors appended to memory, moved by the corrections of their keyframes since."""
+        first = len(self.positions)
+        self.positions = torch.cat([self.positions, content["positions"].to(self.device)])
+        self.levels = torch.cat([self.levels, content["levels"].to(self.device)])
+        self.keyframe_ids = torch.cat([self.keyframe_ids, content["keyframe_ids"].to(self.device)])
+        for name in self.params.take("anchor", torch.zeros(0, dtype=torch.int64, device=self.device)):
+            self.params.append(name, content[f"{name}/value"],
+                               tuple(content[f"{name}/{k}"].to(self.device) for k in "mvt"))
+        then = content["poses"].numpy()  # [u, 4, 4] its keyframes' poses when it left
+        now = np.stack([self.keyframes.poses[int(k)] for k in content["pose_ids"].tolist()])
+        correction = torch.as_tensor(now @ np.linalg.inv(then), device=self.device)
+        moved = torch.as_tensor((now != then).any(axis=(1, 2)), device=self.device)  # unmoved stay exactly
+        if bool(moved.any()):
+            lut = {int(k): i for i, k in enumerate(content["pose_ids"].tolist())}
+            rows = torch.arange(first, len(self.positions), device=self.device)
+            which = torch.as_tensor([lut[int(k)] for k in content["keyframe_ids"].tolist()], device=self.device)
+            rows, which = rows[moved[which]], which[moved[which]]
+            self._move(rows, correction[which])

@@ -42,7 +42,7 @@ def corrected_batches(updates: PoseUpdates, keyframe_ids: torch.Tensor,
 class KeyframeRows(Stateful):
     """Keyframe id -> its row in every per-keyframe parameter of a ``ParamSet``."""
 
-    STATE = ("_rows", "centres")
+    STATE = ("_rows", "centres", "poses")
     TRANSIENT = ("params",)  # the map's own, saved by the map
 
     def __init__(self, params: ParamSet, specs: dict[str, tuple[int, float]], device):
@@ -54,6 +54,7 @@ class KeyframeRows(Stateful):
             params.add(name, torch.zeros(0, dim, device=device), lr, name)
         self._rows: dict[int, int] = {}
         self.centres = torch.zeros(0, 3, device=device)  # [K, 3] current camera centres
+        self.poses: dict[int, np.ndarray] = {}  # keyframe id -> current world_T_cam (float64)
 
     def __len__(self) -> int:
         return len(self._rows)
@@ -76,6 +77,7 @@ class KeyframeRows(Stateful):
     def set_pose(self, kf_id: int, pose: np.ndarray) -> None:
         if kf_id in self._rows:
             self.centres[self._rows[kf_id]] = torch.as_tensor(pose[:3, 3], dtype=torch.float32, device=self.device)
+            self.poses[kf_id] = np.array(pose, dtype=np.float64)
 
     def row(self, kf_id: int) -> int:
         return self._rows[kf_id]

@@ -70,8 +70,9 @@ class ParamSet(Stateful):
             e.value.grad = None
 
     # -- growth and merging ------------------------------------------------------------------
-    def append(self, name: str, rows: torch.Tensor) -> None:
-        """Add rows with zero Adam state (into spare rows; the buffers grow by half when full)."""
+    def append(self, name: str, rows: torch.Tensor, state: tuple[torch.Tensor, ...] | None = None) -> None:
+        """Add rows with zero Adam state, or with ``state`` = (m, v, t) as ``take`` gave them, into
+        spare rows; the buffers grow by half when full."""
         e = self._entries[name]
         rows = rows.to(e.value)
         n, end = len(e.value), len(e.value) + len(rows)
@@ -83,7 +84,10 @@ class ParamSet(Stateful):
                 buffer[:n] = x
         value, m, v, t = e.buffers
         value[n:end] = rows
-        m[n:end], v[n:end], t[n:end] = 0, 0, 0
+        if state is None:
+            m[n:end], v[n:end], t[n:end] = 0, 0, 0
+        else:
+            m[n:end], v[n:end], t[n:end] = (x.to(buffer) for x, buffer in zip(state, (m, v, t), strict=True))
         e.value = value[:end].detach().requires_grad_(True)  # a leaf on the buffer's memory
         e.m, e.v, e.t = m[:end], v[:end], t[:end]
 
@@ -98,6 +102,18 @@ class ParamSet(Stateful):
             e.m, e.v = _mean_rows(e.m, group, counts), _mean_rows(e.v, group, counts)
             t = torch.zeros(n_groups, dtype=e.t.dtype, device=e.t.device)
             e.t = t.scatter_reduce_(0, group, e.t, "amax", include_self=False)
+
+    def take(self, space: str, idx: torch.Tensor) -> dict[str, tuple[torch.Tensor, ...]]:
+        """Rows ``idx`` of every tensor of ``space``: name -> (values, m, v, t), copies (for ``append``)."""
+        return {name: tuple(x[idx].detach().clone() for x in (e.value, e.m, e.v, e.t))
+                for name, e in self._entries.items() if e.space == space}
+
+    def keep(self, space: str, idx: torch.Tensor) -> None:
+        """Keep only rows ``idx`` (in that order) of every tensor of ``space``, with their Adam state."""
+        for e in self._entries.values():
+            if e.space == space:
+                e.value, e.buffers = _leaf(e.value.detach()[idx]), None
+                e.m, e.v, e.t = e.m[idx].clone(), e.v[idx].clone(), e.t[idx].clone()
 
     def set_rows(self, name: str, idx: torch.Tensor, rows: torch.Tensor) -> None:
         """Overwrite rows ``idx`` in place, keeping their Adam state (a map moved, not learnt)."""

@@ -184,6 +184,10 @@ class DFVOTracker(Tracker, Stateful):
         self.window_parallax_px = window_parallax_px
         self._reset()
 
+    def describe(self) -> str:
+        """With its feature backend (the precision path DISK+LightGlue took, in ``metrics.json``)."""
+        return f"{super().describe()}({self.features.describe()})"
+
     def _reset(self) -> None:
         self._ref: _View | None = None  # the last view whose motion was measured with parallax
         self._odom_ref = np.eye(4)  # odom_T_cam of the reference

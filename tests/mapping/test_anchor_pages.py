@@ -1,0 +1,105 @@
+"""The hash LoD map over a budget of anchors in memory: anchors far behind go to disk and come back
+as they were, loop corrections included; the map saved or checkpointed holds every anchor."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from giga.checkpoint import load_checkpoint, save_checkpoint
+from giga.errors import ConfigError
+from giga.geometry import make_pose, so3_exp
+from giga.mapping.hash_lod import HashLoDMap
+from giga.testing.contracts import keyframes_from, synthetic_frames
+from giga.types import Camera, PoseUpdates
+
+SMALL = dict(voxel_sizes=[0.2, 0.5, 2.0], bands=[8.0, 16.0])
+BUDGET = dict(resident_anchors=500, page_distance=14.0)
+
+
+@pytest.fixture(scope="module")
+def street_keyframes():
+    return keyframes_from(synthetic_frames(36, 120, 36), step=3)  # 12 keyframes along the street
+
+
+def mapped(kfs, **kw) -> HashLoDMap:
+    m = HashLoDMap(device="cpu", iterations=0, **SMALL, **kw)
+    for kf in kfs:
+        m.insert(kf)
+    return m
+
+
+def as_set(m: HashLoDMap) -> np.ndarray:
+    """Every Gaussian of the map (means, scales, opacities, colours), sorted: order-free comparison."""
+    g = m.all_gaussians()
+    rows = torch.cat([g.means, g.scales, g.opacities[:, None], g.colors], dim=1).double().numpy()
+    return rows[np.lexsort(rows.T[::-1])]
+
+
+def absent(m: HashLoDMap, points: np.ndarray) -> int:
+    """How many of ``points`` [n, 3] are not anchors in memory."""
+    resident = m.positions.numpy()
+    return sum(int(np.abs(resident - p).max(axis=1).min() >= 1e-4) for p in points)
+
+
+def test_a_map_over_budget_keeps_the_same_anchors_partly_on_disk(street_keyframes):
+    whole, paged = mapped(street_keyframes), mapped(street_keyframes, **BUDGET)
+    try:
+        stats = paged.stats()
+        # over budget, all that is beyond page_distance leaves (what is nearer stays, budget or not)
+        assert stats["n_anchors_on_disk"] > 0 and len(paged.positions) < 0.6 * len(whole.positions)
+        assert stats["n_anchors"] == whole.stats()["n_anchors"]  # paged voxels stay taken: nothing added twice
+        np.testing.assert_allclose(as_set(paged), as_set(whole), rtol=0, atol=1e-6)
+        # a camera back at the start brings its anchors back, as they were
+        start = Camera(street_keyframes[0].pose, street_keyframes[0].frame.intrinsics)
+        far = np.linalg.norm(whole.positions.numpy() - start.world_T_cam[:3, 3], axis=1) > 0.5 * BUDGET["page_distance"]
+        near_whole = whole.positions.numpy()[~far]
+        assert absent(paged, near_whole) > 0
+        paged.gaussians_for(start)
+        assert absent(paged, near_whole) == 0
+    finally:
+        paged.close()
+
+
+def test_anchors_on_disk_follow_a_loop_correction_made_while_they_were_away(street_keyframes):
+    # 90 degrees about z and a translation on every voxel grid: no two anchors merge either way
+    correction = make_pose(so3_exp(np.array([0.0, 0.0, np.pi / 2])), [40.0, -2.0, 6.0])
+    ids = tuple(range(4))
+    old = np.stack([kf.pose for kf in street_keyframes[:4]])
+    updates = PoseUpdates(ids, old, np.stack([correction @ p for p in old]))
+    whole, paged = mapped(street_keyframes), mapped(street_keyframes, **BUDGET)
+    try:
+        assert paged.stats()["n_anchors_on_disk"] > 0
+        whole.apply_pose_updates(updates)
+        paged.apply_pose_updates(updates)
+        np.testing.assert_allclose(as_set(paged), as_set(whole), rtol=0, atol=1e-4)
+        # the camera back at the corrected start brings the anchors there back, corrected
+        start = Camera(correction @ street_keyframes[0].pose, street_keyframes[0].frame.intrinsics)
+        distance = np.linalg.norm(whole.positions.numpy() - start.world_T_cam[:3, 3], axis=1)
+        near = distance <= 0.5 * BUDGET["page_distance"]
+        assert near.sum() > 5 and absent(paged, whole.positions.numpy()[near]) > 0  # some of them on disk
+        paged.gaussians_for(start)
+        assert absent(paged, whole.positions.numpy()[near]) == 0
+        np.testing.assert_allclose(as_set(paged), as_set(whole), rtol=0, atol=1e-4)
+    finally:
+        paged.close()
+
+
+def test_a_checkpoint_holds_the_pages(street_keyframes, tmp_path):
+    paged = mapped(street_keyframes, **BUDGET)
+    save_checkpoint(tmp_path / "map.pt", {"map": paged.state_dict()})
+    expected = as_set(paged)
+    paged.close()  # its pages folder is gone: the checkpoint must hold them
+    resumed = HashLoDMap(device="cpu", iterations=0, **SMALL, **BUDGET)
+    try:
+        resumed.load_state_dict(load_checkpoint(tmp_path / "map.pt")["map"])
+        assert resumed.stats()["n_anchors_on_disk"] > 0
+        np.testing.assert_array_equal(as_set(resumed), expected)
+    finally:
+        resumed.close()
+
+
+def test_a_bad_budget_is_one_sentence():
+    with pytest.raises(ConfigError, match="map.resident_anchors must be >= 1"):
+        HashLoDMap(device="cpu", resident_anchors=0)
