@@ -29,7 +29,9 @@ With ``resident_anchors`` (not the paper's: it keeps every anchor in memory) a l
 stays that size in memory: beyond it, the anchors farther than ``page_distance`` from every camera
 at work go to disk (``giga.mapping.pages``), and come back, with the loop corrections made
 meanwhile, once a camera is within half that distance of them. Pages move only where no step is
-in flight (before an insert, an optimisation, each refinement view, a render for a camera).
+in flight (before an insert, an optimisation, each refinement view, a render for a camera); an
+optimisation follows its newest keyframe, and leaves out the window's older keyframes whose part
+of the map is on disk.
 """
 
 from __future__ import annotations
@@ -322,8 +324,8 @@ class HashLoDMap(MapRepresentation, Stateful):
     def optimize(self, keyframes: Sequence[Keyframe], renderer: Renderer) -> dict[str, Any]:
         self._renderer = renderer
         views = [self._views.view(self.keyframes.register(kf)) for kf in keyframes]
-        if views:
-            self._fit_budget(np.stack([kf.pose[:3, 3] for kf in keyframes]))
+        if views and self.resident_anchors is not None:
+            views = self._views_in_memory(keyframes, views)
         if not len(self.positions) or not views:
             return {"iterations": 0, "rolled_back": 0}
         with torch_threads(self.threads):
@@ -434,6 +436,20 @@ class HashLoDMap(MapRepresentation, Stateful):
         self._pages.close()
 
     # -- anchors in memory and on disk -------------------------------------------------------------
+    def _views_in_memory(self, keyframes: Sequence[Keyframe], views: list[View]) -> list[View]:
+        """The window's views whose part of the map is in memory, once memory holds the newest one's.
+
+        An older window keyframe whose region is on disk is left out of the step rather than brought
+        back: the random older keyframes of each window would otherwise fetch their regions and send
+        them out again at every keyframe, and a view trained with part of its map missing would
+        pull what is there over the pixels of what is not.
+        """
+        newest = max(keyframes, key=lambda kf: kf.id)
+        self._fit_budget(newest.pose[None, :3, 3])
+        radius = PAGE_BACK * self.page_distance
+        return [view for kf, view in zip(keyframes, views, strict=True)
+                if kf is newest or not self._pages.near(kf.pose[None, :3, 3], radius)]
+
     def _fit_budget(self, centres: np.ndarray) -> None:
         """Where no step is in flight: the pages near ``centres`` [m, 3] (the cameras about to be
         used) back into memory; then, over ``resident_anchors``, the anchors farthest from them out."""

@@ -86,6 +86,22 @@ def test_anchors_on_disk_follow_a_loop_correction_made_while_they_were_away(stre
         paged.close()
 
 
+def test_a_window_keyframe_whose_region_is_on_disk_is_left_out_not_fetched(street_keyframes):
+    from giga.render.renderers import CpuRenderer
+
+    paged = mapped(street_keyframes, **BUDGET)
+    try:
+        first, newest = street_keyframes[0], street_keyframes[-1]
+        away = paged._pages.near(first.pose[None, :3, 3], 0.5 * BUDGET["page_distance"])
+        assert away  # the first keyframe's region is on disk
+        paged.iterations = 1
+        figures = paged.optimize([first, newest], CpuRenderer())
+        assert figures["iterations"] == 1
+        assert set(away) <= set(paged._pages.keys())  # and stays there: not fetched for the step
+    finally:
+        paged.close()
+
+
 def test_a_checkpoint_holds_the_pages(street_keyframes, tmp_path):
     paged = mapped(street_keyframes, **BUDGET)
     save_checkpoint(tmp_path / "map.pt", {"map": paged.state_dict()})
