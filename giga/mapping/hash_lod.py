@@ -355,7 +355,7 @@ class HashLoDMap(MapRepresentation, Stateful):
         for idx, T in corrected_batches(updates, self.keyframe_ids, self.update_batch):
             self._move(idx, T)
         if len(self._pages):  # anchors on disk: their points now, the anchors when they come back
-            self._pages.follow(np.asarray(updates.keyframe_ids), updates.corrections(), np.asarray(self.voxel_sizes))
+            self._pages.follow(np.asarray(updates.keyframe_ids), updates.corrections())
         self._revoxelise()
 
     def _move(self, idx: torch.Tensor, T: torch.Tensor) -> None:
@@ -383,7 +383,7 @@ class HashLoDMap(MapRepresentation, Stateful):
             ids, _ = table.insert(coords)
             group[idx] = torch.as_tensor(ids, device=self.device) + n_groups
             n_groups += len(table)
-            table.insert(self._pages.voxels(level))  # taken by anchors on disk (where they were when they left)
+            table.insert(self._pages.voxels(level, eps))  # taken by anchors on disk
             self._tables.append(table)
         if n_groups == len(self.positions):
             return
@@ -470,9 +470,8 @@ class HashLoDMap(MapRepresentation, Stateful):
         _, cell = torch.unique(cells, dim=0, return_inverse=True)
         self._page_out(out, cell)  # their voxels stay taken in the tables
 
-    def _page_out(self, idx: torch.Tensor, cell: torch.Tensor | None = None) -> None:
-        """Anchors ``idx`` to disk, one page per distinct ``cell`` [n] (default: one page)."""
-        cell = torch.zeros(len(idx), dtype=torch.int64, device=self.device) if cell is None else cell
+    def _page_out(self, idx: torch.Tensor, cell: torch.Tensor) -> None:
+        """Anchors ``idx`` to disk, one page per distinct ``cell`` [n]."""
         for c in torch.unique(cell):
             rows = idx[cell == c]
             content = {"positions": self.positions[rows], "levels": self.levels[rows],
@@ -482,11 +481,8 @@ class HashLoDMap(MapRepresentation, Stateful):
             content["poses"] = torch.as_tensor(np.stack([self.keyframes.poses[int(k)] for k in made_by.tolist()]))
             for name, (value, m, v, t) in self.params.take("anchor", rows).items():
                 content.update({f"{name}/value": value, f"{name}/m": m, f"{name}/v": v, f"{name}/t": t})
-            points = self.positions[rows].double().cpu().numpy()
-            levels = self.levels[rows].cpu().numpy()
-            eps = np.asarray(self.voxel_sizes)[levels][:, None]
-            voxels = np.concatenate([levels[:, None], np.floor(points / eps).astype(np.int64)], axis=1)
-            self._pages.write(content, points, voxels, self.keyframe_ids[rows].cpu().numpy())
+            self._pages.write(content, self.positions[rows].double().cpu().numpy(), self.levels[rows].cpu().numpy(),
+                              self.keyframe_ids[rows].cpu().numpy())
         keep = torch.ones(len(self.positions), dtype=torch.bool, device=self.device)
         keep[idx] = False
         self._keep_rows(torch.nonzero(keep).squeeze(1))
@@ -502,7 +498,7 @@ class HashLoDMap(MapRepresentation, Stateful):
         self.positions = torch.cat([self.positions, content["positions"].to(self.device)])
         self.levels = torch.cat([self.levels, content["levels"].to(self.device)])
         self.keyframe_ids = torch.cat([self.keyframe_ids, content["keyframe_ids"].to(self.device)])
-        for name in self.params.take("anchor", torch.zeros(0, dtype=torch.int64, device=self.device)):
+        for name in self.params.names("anchor"):
             self.params.append(name, content[f"{name}/value"],
                                tuple(content[f"{name}/{k}"].to(self.device) for k in "mvt"))
         then = content["poses"].numpy()  # [u, 4, 4] its keyframes' poses when it left
@@ -510,8 +506,7 @@ class HashLoDMap(MapRepresentation, Stateful):
         correction = torch.as_tensor(now @ np.linalg.inv(then), device=self.device)
         moved = torch.as_tensor((now != then).any(axis=(1, 2)), device=self.device)  # unmoved stay exactly
         if bool(moved.any()):
-            lut = {int(k): i for i, k in enumerate(content["pose_ids"].tolist())}
             rows = torch.arange(first, len(self.positions), device=self.device)
-            which = torch.as_tensor([lut[int(k)] for k in content["keyframe_ids"].tolist()], device=self.device)
-            rows, which = rows[moved[which]], which[moved[which]]
+            which = torch.searchsorted(content["pose_ids"].to(self.device), content["keyframe_ids"].to(self.device))
+            rows, which = rows[moved[which]], which[moved[which]]  # pose_ids: torch.unique's, sorted
             self._move(rows, correction[which])

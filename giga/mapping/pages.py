@@ -4,10 +4,10 @@ A long drive leaves most of its map behind it. Beyond a budget of anchors in mem
 farthest from the cameras at work go to disk, one page per cell of space, with everything needed to
 take them back as they were: their rows of every parameter with moments and step counts, their
 points, levels and creating keyframes, and those keyframes' poses at that moment. Only the points,
-voxels and creating keyframes stay in memory (52 bytes an anchor, against kilobytes with the Adam
+levels and creating keyframes stay in memory (40 bytes an anchor, against kilobytes with the Adam
 state): a page comes back when a camera comes near one of its points, and the map adds no anchor
-in a voxel a page holds. A loop correction moves those points and voxels at once (``follow``) and
-the anchors themselves when the page comes back, from the poses it remembers (``HashLoDMap``).
+in a voxel a page's points hold. A loop correction moves those points at once (``follow``) and the
+anchors themselves when the page comes back, from the poses it remembers (``HashLoDMap``).
 The pages of a checkpoint are written into it whole.
 """
 
@@ -29,7 +29,7 @@ from giga.checkpoint import Stateful
 class Page:
     file: str  # name in the pages folder
     points: np.ndarray  # [n, 3] float64 anchor points, following loop corrections
-    voxels: np.ndarray  # [n, 4] int64 (level, voxel coordinates) there: still taken
+    levels: np.ndarray  # [n] int64 level of each
     keyframe_ids: np.ndarray  # [n] int64 creating keyframe of each
 
 
@@ -51,14 +51,14 @@ class AnchorPages(Stateful):
     def n_anchors(self) -> int:
         return sum(len(page.points) for page in self._pages.values())
 
-    def write(self, content: dict[str, torch.Tensor], points: np.ndarray, voxels: np.ndarray,
+    def write(self, content: dict[str, torch.Tensor], points: np.ndarray, levels: np.ndarray,
               keyframe_ids: np.ndarray) -> None:
-        """One page of the anchors at ``points`` [n, 3] in ``voxels`` [n, 4] (level, coordinates),
-        made by ``keyframe_ids`` [n]; ``content`` holds tensors (CPU copies are made)."""
+        """One page of the anchors at ``points`` [n, 3] of ``levels`` [n] made by ``keyframe_ids`` [n];
+        ``content`` holds tensors (CPU copies are made)."""
         key = self._written
         self._written += 1
-        self._store(key, content, Page(f"page_{key:07d}.pt", np.asarray(points, np.float64), voxels,
-                                       np.asarray(keyframe_ids, np.int64)))
+        self._store(key, content, Page(f"page_{key:07d}.pt", np.asarray(points, np.float64),
+                                       np.asarray(levels, np.int64), np.asarray(keyframe_ids, np.int64)))
 
     def _store(self, key: int, content: dict[str, torch.Tensor], page: Page) -> None:
         if self._folder is None:
@@ -67,19 +67,17 @@ class AnchorPages(Stateful):
             torch.save({k: v.detach().cpu() for k, v in content.items()}, tmp)
         self._pages[key] = page
 
-    def follow(self, ids: np.ndarray, corrections: np.ndarray, voxel_sizes: np.ndarray) -> None:
-        """Move the points and voxels of the anchors made by keyframes ``ids`` [u] by their
-        ``corrections`` [u, 4, 4] (T_new T_old^-1)."""
-        lut = {int(k): i for i, k in enumerate(ids)}
+    def follow(self, ids: np.ndarray, corrections: np.ndarray) -> None:
+        """Move the points of the anchors made by keyframes ``ids`` [u] by their ``corrections``
+        [u, 4, 4] (T_new T_old^-1)."""
+        order = np.argsort(ids)
+        ids = np.asarray(ids)[order]
         for page in self._pages.values():
-            which = np.array([lut.get(int(k), -1) for k in page.keyframe_ids])
-            moved = which >= 0
-            if not moved.any():
-                continue
-            T = corrections[which[moved]]
-            page.points[moved] = np.einsum("bij,bj->bi", T[:, :3, :3], page.points[moved]) + T[:, :3, 3]
-            levels = page.voxels[moved, 0]
-            page.voxels[moved, 1:] = np.floor(page.points[moved] / voxel_sizes[levels][:, None]).astype(np.int64)
+            at = np.minimum(np.searchsorted(ids, page.keyframe_ids), len(ids) - 1)
+            moved = ids[at] == page.keyframe_ids
+            if moved.any():
+                T = corrections[order[at[moved]]]
+                page.points[moved] = np.einsum("bij,bj->bi", T[:, :3, :3], page.points[moved]) + T[:, :3, 3]
 
     def near(self, centres: np.ndarray, radius: float) -> list[int]:
         """Pages with a point within ``radius`` of any of ``centres`` [m, 3]."""
@@ -99,10 +97,10 @@ class AnchorPages(Stateful):
     def keys(self) -> list[int]:
         return list(self._pages)
 
-    def voxels(self, level: int) -> np.ndarray:
-        """[m, 3] voxel coordinates of ``level`` that paged anchors hold (the map adds none there)."""
-        parts = [page.voxels[page.voxels[:, 0] == level, 1:] for page in self._pages.values()]
-        return np.concatenate(parts) if parts else np.zeros((0, 3), np.int64)
+    def voxels(self, level: int, size: float) -> np.ndarray:
+        """[m, 3] voxels of side ``size`` that paged anchors of ``level`` hold (the map adds none there)."""
+        parts = [page.points[page.levels == level] for page in self._pages.values()]
+        return np.floor(np.concatenate(parts) / size).astype(np.int64) if parts else np.zeros((0, 3), np.int64)
 
     def close(self) -> None:
         if self._folder is not None:

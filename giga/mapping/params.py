@@ -103,6 +103,10 @@ class ParamSet(Stateful):
             t = torch.zeros(n_groups, dtype=e.t.dtype, device=e.t.device)
             e.t = t.scatter_reduce_(0, group, e.t, "amax", include_self=False)
 
+    def names(self, space: str) -> list[str]:
+        """The tensors of row space ``space``."""
+        return [name for name, e in self._entries.items() if e.space == space]
+
     def take(self, space: str, idx: torch.Tensor) -> dict[str, tuple[torch.Tensor, ...]]:
         """Rows ``idx`` of every tensor of ``space``: name -> (values, m, v, t), copies (for ``append``)."""
         return {name: tuple(x[idx].detach().clone() for x in (e.value, e.m, e.v, e.t))
