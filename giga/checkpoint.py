@@ -17,6 +17,7 @@ from __future__ import annotations
 import array
 import dataclasses
 import importlib
+import json
 import random
 from collections import deque
 from pathlib import Path
@@ -30,6 +31,7 @@ from giga.errors import GigaError
 CHECKPOINT = "checkpoint.pt"  # in the run folder
 _KIND = "__giga__"
 _ALLOWED_MODULES = {"giga"}  # classes are rebuilt only from these packages
+SMALL_ARRAY_BYTES = 1 << 16  # arrays below this share one buffer (``_Arena``)
 _NUMPY_GENERATORS = {"PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64"}
 
 
@@ -69,6 +71,8 @@ class Stateful:
             value, current = state[name], getattr(self, name, None)
             if isinstance(current, Stateful) and type(value) is type(current):
                 current.load_state_dict(value.state_dict())
+            elif isinstance(current, Stateful) and isinstance(value, dict):  # saved as its state dict
+                current.load_state_dict(value)
             elif _is_tensor(current) and _is_tensor(value):
                 setattr(self, name, value.to(current.device))
             else:
@@ -97,60 +101,134 @@ def load_checkpoint(path: str | Path) -> Any:
     except Exception as exc:  # a cut or foreign file: torch says why in its own words
         raise CheckpointError(f"{path} is not a readable giga checkpoint ({type(exc).__name__}: "
                               f"{str(exc).splitlines()[0] if str(exc) else ''}): start a new run") from None
+    if not _is_encoded(raw):
+        raise CheckpointError(f"{path} is not a checkpoint of this version of giga: start a new run")
     return decode(raw)
 
 
 # -- encoding ---------------------------------------------------------------------------------------
-def encode(value: Any, where: str = "state") -> Any:
-    """``value`` in the vocabulary ``torch.load(weights_only=True)`` reads."""
+def encode(tree: Any) -> dict:
+    """``tree`` in the vocabulary ``torch.load(weights_only=True)`` reads: the encoded tree, and the
+    bytes of its small arrays in one tensor."""
+    arena = _Arena()
+    tree = _encode(tree, arena, "state")
+    return {"tree": tree, "arena": arena.tensor(), "arrays": arena.table()}
+
+
+def decode(raw: Any) -> Any:
+    """The tree ``encode`` encoded."""
+    if not _is_encoded(raw):
+        raise CheckpointError("not a checkpoint of this version of giga")
+    return _decode(raw["tree"], _Stored(raw["arena"].numpy(), json.loads(raw["arrays"])))
+
+
+def _is_encoded(raw: Any) -> bool:
+    return isinstance(raw, dict) and raw.keys() == {"tree", "arena", "arrays"}
+
+
+def _encode(value: Any, arena: _Arena, where: str) -> Any:
     if value is None or isinstance(value, (bool, int, float, str)):
         return value
     if isinstance(value, np.ndarray):
-        return _array(value, where)
+        return _array(value, arena, where)
     if isinstance(value, np.generic):
-        return {_KIND: "scalar", "array": _array(np.asarray(value), where)}
+        return {_KIND: "scalar", "array": _array(np.asarray(value), arena, where)}
     if _is_tensor(value):
-        return value.detach().cpu().clone()  # a view of a larger buffer would save the whole buffer
+        # A small view of a large buffer would save the whole buffer; one that covers most of it (a
+        # map's rows with their spare rows) is saved as it is, as a copy would add its size to memory.
+        value = value.detach().cpu()
+        return value.clone() if 2 * value.nbytes < value.untyped_storage().nbytes() else value
     if isinstance(value, list):
-        return [encode(v, f"{where}[{i}]") for i, v in enumerate(value)]
+        text = _exact_json(value)
+        if text is not None:  # one string instead of an object per item (a long run's per-frame figures)
+            return {_KIND: "json", "text": text}
+        return [_encode(v, arena, f"{where}[{i}]") for i, v in enumerate(value)]
     if isinstance(value, tuple):
-        return {_KIND: "tuple", "items": [encode(v, f"{where}[{i}]") for i, v in enumerate(value)]}
+        return {_KIND: "tuple", "items": [_encode(v, arena, f"{where}[{i}]") for i, v in enumerate(value)]}
     if isinstance(value, deque):
-        return {_KIND: "deque", "items": [encode(v, where) for v in value], "maxlen": value.maxlen}
+        return {_KIND: "deque", "items": [_encode(v, arena, where) for v in value], "maxlen": value.maxlen}
     if isinstance(value, (set, frozenset)):
-        return {_KIND: "set", "items": [encode(v, where) for v in sorted(value, key=repr)]}
+        return {_KIND: "set", "items": [_encode(v, arena, where) for v in sorted(value, key=repr)]}
     if isinstance(value, dict):
         if all(isinstance(k, str) and k != _KIND for k in value):
-            return {k: encode(v, f"{where}.{k}") for k, v in value.items()}
-        return {_KIND: "dict", "items": [[encode(k, where), encode(v, f"{where}[{k!r}]")] for k, v in value.items()]}
+            return {k: _encode(v, arena, f"{where}.{k}") for k, v in value.items()}
+        return {_KIND: "dict", "items": [[_encode(k, arena, where), _encode(v, arena, f"{where}[{k!r}]")]
+                                         for k, v in value.items()]}
     if isinstance(value, array.array):
         return {_KIND: "array.array", "typecode": value.typecode,
-                "data": _array(np.frombuffer(value.tobytes(), np.uint8), where)}
+                "data": _array(np.frombuffer(value.tobytes(), np.uint8), arena, where)}
     if isinstance(value, Path):
         return {_KIND: "path", "path": str(value)}
     if isinstance(value, random.Random):
-        return {_KIND: "random", "state": encode(value.getstate(), where)}
+        return {_KIND: "random", "state": _encode(value.getstate(), arena, where)}
     if isinstance(value, np.random.Generator):
-        return {_KIND: "numpy_generator", "state": encode(value.bit_generator.state, where)}
+        return {_KIND: "numpy_generator", "state": _encode(value.bit_generator.state, arena, where)}
     if type(value).__name__ == "Generator" and type(value).__module__.startswith("torch"):
         return {_KIND: "torch_generator", "state": value.get_state(), "device": str(value.device)}
     if isinstance(value, Stateful):
-        return {_KIND: "object", "class": _name(type(value)), "state": encode(value.state_dict(), where)}
+        return {_KIND: "object", "class": _name(type(value)), "state": _encode(value.state_dict(), arena, where)}
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {_KIND: "dataclass", "class": _name(type(value)),
-                "fields": {f.name: encode(getattr(value, f.name), f"{where}.{f.name}")
+                "fields": {f.name: _encode(getattr(value, f.name), arena, f"{where}.{f.name}")
                            for f in dataclasses.fields(value)}}
     raise CheckpointError(f"{where}: a {type(value).__module__}.{type(value).__qualname__} cannot be saved in a "
                           "checkpoint (make it Stateful, or leave it out of its owner's STATE)")
 
 
-def _array(a: np.ndarray, where: str):
+def _array(a: np.ndarray, arena: _Arena, where: str):
     import torch
 
     if a.dtype.hasobject:
         raise CheckpointError(f"{where}: an array of Python objects cannot be saved in a checkpoint")
-    raw = np.frombuffer(np.ascontiguousarray(a).tobytes(), np.uint8).copy()
-    return {_KIND: "ndarray", "dtype": a.dtype.str, "shape": list(a.shape), "data": torch.from_numpy(raw)}
+    flat = np.ascontiguousarray(a).reshape(-1).view(np.uint8)
+    if flat.nbytes < SMALL_ARRAY_BYTES:
+        return {_KIND: "a", "i": arena.add(flat.tobytes(), a.dtype.str, a.shape)}
+    data = torch.from_numpy(flat if flat.flags.writeable else flat.copy())  # the array's own memory: no copy
+    return {_KIND: "ndarray", "dtype": a.dtype.str, "shape": list(a.shape), "data": data}
+
+
+class _Arena:
+    """A checkpoint's small arrays: their bytes in one tensor and a table of where each lies (a
+    tensor, or even a dict of fields, per array costs memory and time in ``torch.save``, and a long
+    run holds tens of thousands)."""
+
+    def __init__(self):
+        self._bytes = bytearray()
+        self._table: list[tuple[str, list[int], int, int]] = []  # dtype, shape, offset, bytes
+
+    def add(self, raw: bytes, dtype: str, shape: tuple[int, ...]) -> int:
+        self._table.append((dtype, list(shape), len(self._bytes), len(raw)))
+        self._bytes += raw
+        return len(self._table) - 1
+
+    def tensor(self):
+        import torch
+
+        return torch.frombuffer(self._bytes, dtype=torch.uint8) if self._bytes else torch.zeros(0, dtype=torch.uint8)
+
+    def table(self) -> str:
+        return json.dumps(self._table)
+
+
+class _Stored:
+    """The small arrays of a checkpoint being read."""
+
+    def __init__(self, data: np.ndarray, table: list):
+        self._data, self._table = data, table
+
+    def array(self, i: int) -> np.ndarray:
+        dtype, shape, offset, size = self._table[i]
+        return np.frombuffer(self._data[offset:offset + size].tobytes(), np.dtype(dtype)).reshape(shape).copy()
+
+
+def _exact_json(value: list) -> str | None:
+    """``value`` as JSON when reading that back gives exactly ``value`` (plain numbers, strings, lists,
+    dicts with string keys; no NaN, tuple or array), else None."""
+    try:
+        text = json.dumps(value)
+    except (TypeError, ValueError):
+        return None
+    return text if json.loads(text) == value else None
 
 
 def _name(cls: type) -> str:
@@ -162,37 +240,40 @@ def _is_tensor(value: Any) -> bool:
 
 
 # -- decoding ---------------------------------------------------------------------------------------
-def decode(value: Any) -> Any:
+def _decode(value: Any, arena: _Stored) -> Any:
     if isinstance(value, list):
-        return [decode(v) for v in value]
+        return [_decode(v, arena) for v in value]
     if not isinstance(value, dict):
         return value
     kind = value.get(_KIND)
     if kind is None:
-        return {k: decode(v) for k, v in value.items()}
+        return {k: _decode(v, arena) for k, v in value.items()}
+    if kind == "a":
+        return arena.array(value["i"])
     if kind == "ndarray":
-        data = value["data"].numpy().tobytes()
-        return np.frombuffer(data, np.dtype(value["dtype"])).reshape(value["shape"]).copy()
+        return np.frombuffer(value["data"].numpy().tobytes(), np.dtype(value["dtype"])).reshape(value["shape"]).copy()
+    if kind == "json":
+        return json.loads(value["text"])
     if kind == "scalar":
-        return decode(value["array"])[()]
+        return _decode(value["array"], arena)[()]
     if kind == "tuple":
-        return tuple(decode(v) for v in value["items"])
+        return tuple(_decode(v, arena) for v in value["items"])
     if kind == "deque":
-        return deque((decode(v) for v in value["items"]), maxlen=value["maxlen"])
+        return deque((_decode(v, arena) for v in value["items"]), maxlen=value["maxlen"])
     if kind == "set":
-        return {decode(v) for v in value["items"]}
+        return {_decode(v, arena) for v in value["items"]}
     if kind == "dict":
-        return {decode(k): decode(v) for k, v in value["items"]}
+        return {_decode(k, arena): _decode(v, arena) for k, v in value["items"]}
     if kind == "array.array":
-        return array.array(value["typecode"], decode(value["data"]).tobytes())
+        return array.array(value["typecode"], _decode(value["data"], arena).tobytes())
     if kind == "path":
         return Path(value["path"])
     if kind == "random":
         rng = random.Random()
-        rng.setstate(decode(value["state"]))
+        rng.setstate(_decode(value["state"], arena))
         return rng
     if kind == "numpy_generator":
-        state = decode(value["state"])
+        state = _decode(value["state"], arena)
         if state.get("bit_generator") not in _NUMPY_GENERATORS:
             raise CheckpointError(f"unknown numpy bit generator {state.get('bit_generator')!r} in the checkpoint")
         generator = getattr(np.random, state["bit_generator"])()
@@ -207,13 +288,13 @@ def decode(value: Any) -> Any:
     if kind == "object":
         cls = _class(value["class"], Stateful)
         obj = cls.__new__(cls)
-        obj.load_state_dict(decode(value["state"]))
+        obj.load_state_dict(_decode(value["state"], arena))
         return obj
     if kind == "dataclass":
         cls = _class(value["class"], None)
         obj = cls.__new__(cls)
         for name, v in value["fields"].items():
-            object.__setattr__(obj, name, decode(v))  # frozen dataclasses too
+            object.__setattr__(obj, name, _decode(v, arena))  # frozen dataclasses too
         return obj
     raise CheckpointError(f"unknown entry {kind!r} in the checkpoint (written by another version of giga?)")
 

@@ -18,7 +18,10 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from giga.types import (
     Camera,
@@ -44,6 +47,11 @@ class Component:
         """The fully qualified class name recorded in ``metrics.json``."""
         cls = type(self)
         return f"{cls.__module__}.{cls.__qualname__}"
+
+    def keep_files_in(self, folder: Path) -> None:
+        """Write the files made while running (what leaves memory) under ``folder``: the run's, kept
+        with its checkpoint until the run completes, so a checkpoint may refer to them. Called
+        before the first frame; a component that writes none ignores it."""
 
     def close(self) -> None:
         """Release threads, processes and files. Called once at the end of a run, even on error."""

@@ -30,6 +30,7 @@ import time
 import traceback
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -62,6 +63,12 @@ class Components:
     def describe(self) -> dict[str, str | None]:
         return {group: (c.describe() if c is not None else None) for group, c in self.items()}
 
+    def keep_files_in(self, folder: Path) -> None:
+        """Each component's files under ``folder``/<group> (``Component.keep_files_in``)."""
+        for group, component in self.items():
+            if component is not None:
+                component.keep_files_in(folder / group)
+
     def close(self) -> None:
         for group, component in self.items():
             if component is None:
@@ -85,6 +92,29 @@ class FrameRecord:
     tracking_lost: bool
     diagnostics: dict
     source: str = ""  # the image file it came from
+
+    @staticmethod
+    def columns(frames: Sequence[FrameRecord]) -> dict:
+        """``frames`` as a few arrays: a checkpoint of a long run then encodes a handful of tensors,
+        not several per frame."""
+        gt = [r.gt_pose is not None for r in frames]
+        return {"index": np.array([r.index for r in frames], np.int64),
+                "timestamp": np.array([r.timestamp for r in frames], np.float64),
+                "keyframe_id": np.array([r.keyframe_id for r in frames], np.int64),
+                "is_keyframe": np.array([r.is_keyframe for r in frames], bool),
+                "ref_T_cam": np.array([r.ref_T_cam for r in frames], np.float64).reshape(-1, 4, 4),
+                "has_gt": np.array(gt, bool),
+                "gt_pose": np.array([r.gt_pose for r in frames if r.gt_pose is not None], np.float64).reshape(-1, 4, 4),
+                "tracking_lost": np.array([r.tracking_lost for r in frames], bool),
+                "diagnostics": [r.diagnostics for r in frames], "source": [r.source for r in frames]}
+
+    @staticmethod
+    def from_columns(c: dict) -> list[FrameRecord]:
+        gt = iter(c["gt_pose"])
+        return [FrameRecord(int(c["index"][i]), float(c["timestamp"][i]), int(c["keyframe_id"][i]),
+                            bool(c["is_keyframe"][i]), c["ref_T_cam"][i], next(gt) if c["has_gt"][i] else None,
+                            bool(c["tracking_lost"][i]), c["diagnostics"][i], c["source"][i])
+                for i in range(len(c["index"]))]
 
 
 @dataclass
@@ -450,6 +480,8 @@ class Pipeline:
             "meta": dict(self.checkpoint.meta) if self.checkpoint is not None else {},
             "pipeline": {"non_keyframes": self._non_keyframes, "rng": self.rng},
             "result": {**{name: getattr(result, name) for name in self._RESULT_STATE},
+                       "frames": FrameRecord.columns(result.frames),
+                       "keyframe_poses": np.array(result.keyframe_poses, np.float64).reshape(-1, 4, 4),
                        "wall_s": time.perf_counter() - self._started},
             "keyframes": result.keyframes.state_dict(),
             "components": {group: c.state_dict() for group, c in self.c.items() if isinstance(c, Stateful)},
@@ -481,6 +513,8 @@ class Pipeline:
         result.keyframes.load_state_dict(state["keyframes"])
         for name in self._RESULT_STATE:
             setattr(result, name, state["result"][name])
+        result.frames = FrameRecord.from_columns(state["result"]["frames"])
+        result.keyframe_poses = list(state["result"]["keyframe_poses"])
         self._non_keyframes, self.rng = state["pipeline"]["non_keyframes"], state["pipeline"]["rng"]
         _set_global_rng_state(state["global_rng"])
         if self.c.map is not None and self.c.renderer is not None:

@@ -52,15 +52,41 @@ def test_every_kind_of_value_comes_back_exactly(tmp_path):
 
 def test_a_checkpoint_names_only_giga_classes(tmp_path):
     forged = encode({"x": VoxelHashTable()})
-    forged["x"]["class"] = "os:system"  # what a planted file would name
+    forged["tree"]["x"]["class"] = "os:system"  # what a planted file would name
     with pytest.raises(CheckpointError, match="outside giga"):
         decode(forged)
-    forged["x"]["class"] = "giga.pipeline:Pipeline"  # giga's, but not a state class
+    forged["tree"]["x"]["class"] = "giga.pipeline:Pipeline"  # giga's, but not a state class
     with pytest.raises(CheckpointError, match="not a giga state class"):
         decode(forged)
     (tmp_path / "cut.pt").write_bytes(b"PK\x03\x04 not a whole file")
     with pytest.raises(CheckpointError, match="not a readable giga checkpoint"):
         load_checkpoint(tmp_path / "cut.pt")
+
+
+def test_small_arrays_share_one_tensor_and_large_ones_keep_their_own(tmp_path):
+    small = [np.full((4, 4), i, np.float64) for i in range(2000)]  # a long run's per-frame poses
+    large = np.arange(20000, dtype=np.float64)
+    encoded = encode({"small": small, "large": large})
+    tensors = []
+
+    def collect(value):
+        if isinstance(value, torch.Tensor):
+            tensors.append(value)
+        elif isinstance(value, dict):
+            for v in value.values():
+                collect(v)
+        elif isinstance(value, list):
+            for v in value:
+                collect(v)
+
+    collect(encoded)
+    assert len(tensors) == 2  # the arena, and the large array
+    back = decode(encoded)
+    assert all(np.array_equal(a, b) for a, b in zip(back["small"], small, strict=True))
+    np.testing.assert_array_equal(back["large"], large)
+    torch.save({"not": "encoded"}, tmp_path / "old.pt")
+    with pytest.raises(CheckpointError, match="not a checkpoint of this version of giga"):
+        load_checkpoint(tmp_path / "old.pt")
 
 
 def test_a_value_that_cannot_be_saved_is_named():
@@ -101,7 +127,7 @@ def test_a_resumed_run_equals_the_run_never_stopped(street, tmp_path):
     run(street, (f for f in street.frames(0) if f.index < stopped_at), KeyframeStore(street.frame, spill, resident=2),
         plan)
     state = load_checkpoint(plan.path)
-    assert state["next_index"] < stopped_at and len(state["result"]["frames"]) == state["next_index"]
+    assert state["next_index"] < stopped_at and len(state["result"]["frames"]["index"]) == state["next_index"]
     resumed, resumed_params = run(street, street.frames(state["next_index"]),
                                   KeyframeStore(street.frame, spill, resident=2), resume=state)
     assert resumed.completed and len(resumed.frames) == len(whole.frames)
@@ -168,3 +194,14 @@ def test_every_attribute_a_run_changes_is_saved(street, make):
     finally:
         used.close()
         fresh.close()
+
+
+def test_plain_lists_are_saved_as_one_string_and_come_back_exactly():
+    plain = [{"n_matches": 500, "model": "E", "scale": 0.1 + 0.2, "ok": True, "far": float("inf")}, [1, 2.5, None]]
+    not_plain = [(1, 2), np.float64(0.5), float("nan"), {3: "int key"}]
+    encoded = encode({"plain": plain, "not_plain": not_plain})
+    assert set(encoded["tree"]["plain"]) == {"__giga__", "text"}  # one string
+    back = decode(encoded)
+    assert back["plain"] == plain and type(back["plain"][0]["n_matches"]) is int
+    assert back["not_plain"][0] == (1, 2) and type(back["not_plain"][1]) is np.float64
+    assert np.isnan(back["not_plain"][2]) and back["not_plain"][3] == {3: "int key"}

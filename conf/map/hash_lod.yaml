@@ -36,8 +36,8 @@ lr_base_color: 0.01                        # per-Gaussian base colour logits (gi
 lr_exposure: 0.001
 update_batch: 65536                        # anchors per batch of a loop-closure update and of export
 resident_anchors: null                     # anchors kept in memory (null: all, the paper); beyond, the farthest go to disk
-                                           # (each checkpoint copies them: docs/benchmarks.md, "Memory along a long drive")
 page_distance: 400.0                       # ... but only those farther than this (m) from every camera at work; back within half
+                                           # (on a drive that keeps to a smaller area, less: docs/benchmarks.md)
 threads: null                              # torch and rasteriser threads while mapping (null: leave them as they are)
 cpu_fallback: hash_lod_cpu                 # without CUDA use this map option (the CPU budget) and say so; null: the paper's budget on the CPU
 device: ${device}

@@ -39,7 +39,7 @@ def chunks(lines: list[dict], chunk: int) -> list[dict]:
         out.append({"frames": end, "peak_rss_mb": max(line["peak_rss_mb"] for line in inside),
                     "rss_mb": last["rss_mb"], "ms_per_frame": 1e3 * (last["wall_s"] - previous["wall_s"])
                     / (last["frames"] - previous["frames"]), "keyframes": last["keyframes"],
-                    "anchors": last.get("n_anchors")})
+                    "anchors": last.get("n_anchors"), "on_disk": last.get("n_anchors_on_disk")})
         previous = last
     return out
 
@@ -84,7 +84,8 @@ def main() -> None:
     rows = chunks(lines, args.chunk)
     for r in rows:
         print(f"{r['frames']:>6} frames  peak {r['peak_rss_mb']:7.1f} MB  {r['ms_per_frame']:6.1f} ms/frame  "
-              f"{r['keyframes']:>5} keyframes  {r['anchors']} anchors")
+              f"{r['keyframes']:>5} keyframes  {r['anchors']} anchors"
+              + ("" if r["on_disk"] is None else f" ({r['on_disk']} on disk)"))
     second, last = rows[min(1, len(rows) - 1)], rows[-1]
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)

@@ -47,7 +47,7 @@ class ResourceCallback(Callback):
         line = {"frames": len(result.frames), "wall_s": round(time.perf_counter() - self._start, 3),
                 "cpu_s": round(cpu_s() - self._cpu, 3), "rss_mb": _mb(rss_mb()), "peak_rss_mb": _mb(interval_peak_mb()),
                 "keyframes": len(result.keyframes), "keyframes_in_memory": result.keyframes.n_resident,
-                **{k: stats[k] for k in ("n_anchors", "n_gaussians") if k in stats}}
+                **{k: stats[k] for k in ("n_anchors", "n_anchors_on_disk", "n_gaussians") if k in stats}}
         self._file.write(json.dumps(line) + "\n")
         self._file.flush()
 

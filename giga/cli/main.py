@@ -30,7 +30,7 @@ log = logging.getLogger("giga")
 EXIT_CODES = {"completed": 0, "failed": 1, "bad_input": 2, "degraded": 3, "interrupted": 130}
 EXIT_INTERRUPTED = EXIT_CODES["interrupted"]  # Ctrl-C, as a shell reports SIGINT
 EXIT_TERMINATED = 143  # SIGTERM, as a shell reports it
-SPILL_DIR = "spill"  # depth of keyframes no longer in memory, kept with a checkpoint until the run completes
+SPILL_DIR = "spill"  # what left memory (keyframes' depth, map pages), kept with a checkpoint until the run completes
 
 
 class Terminated(KeyboardInterrupt):
@@ -91,6 +91,7 @@ def run(cfg: DictConfig) -> dict:
     try:
         check_requirements(dataset, components, choices)
         claim = claim_run_dir(run_dir, resuming=bool(cfg.get("resume")))
+        components.keep_files_in(run_dir / SPILL_DIR)
         resume = _resume_state(cfg, run_dir, plan)
         _seed(cfg.seed)
         callbacks = [ProgressCallback(len(dataset), cfg.output.progress),

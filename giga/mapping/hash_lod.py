@@ -37,6 +37,7 @@ of the map is on disk.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -432,8 +433,15 @@ class HashLoDMap(MapRepresentation, Stateful):
         """A 3DGS PLY of ``all_gaussians()`` (read it back with ``load_ply``)."""
         save_ply(path, self.all_gaussians())
 
+    def keep_files_in(self, folder: Path) -> None:
+        self._pages.use_folder(folder)
+
     def close(self) -> None:
         self._pages.close()
+
+    def state_dict(self) -> dict[str, Any]:
+        # the pages as their own state: decoding a whole AnchorPages first would copy every page
+        return {**super().state_dict(), "_pages": self._pages.state_dict()}
 
     # -- anchors in memory and on disk -------------------------------------------------------------
     def _views_in_memory(self, keyframes: Sequence[Keyframe], views: list[View]) -> list[View]:

@@ -8,7 +8,10 @@ levels and creating keyframes stay in memory (40 bytes an anchor, against kiloby
 state): a page comes back when a camera comes near one of its points, and the map adds no anchor
 in a voxel a page's points hold. A loop correction moves those points at once (``follow``) and the
 anchors themselves when the page comes back, from the poses it remembers (``HashLoDMap``).
-The pages of a checkpoint are written into it whole.
+
+In a run's spill folder (``use_folder``) a checkpoint refers to the pages' files instead of
+copying them, and a page read back stays on disk until a later checkpoint no longer needs it; in a
+temporary folder of their own (a map used outside a run) a checkpoint holds the pages whole.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import numpy as np
 import torch
 
 from giga.atomic import replacing
-from giga.checkpoint import Stateful
+from giga.checkpoint import CheckpointError, Stateful
 
 
 @dataclass
@@ -34,15 +37,29 @@ class Page:
 
 
 class AnchorPages(Stateful):
-    """Pages of anchors in a folder of their own (a temporary one, removed by ``close``)."""
+    """Pages of anchors in a folder: a temporary one (removed by ``close``) or the run's (``use_folder``)."""
 
     STATE = ("_pages", "_written")
-    TRANSIENT = ("_folder",)  # a resumed run writes its pages into a folder of its own
+    TRANSIENT = ("_folder", "_temporary", "_checkpointed", "_released", "_released_before", "_boxes")
 
     def __init__(self):
         self._pages: dict[int, Page] = {}
         self._written = 0  # pages written so far: names are never reused
         self._folder: Path | None = None
+        self._temporary = True
+        # In the run's folder, what checkpoints refer to: the files of the latest one, those read back
+        # since it (it needs them), and those read back before it (the one before needs them).
+        self._checkpointed: set[str] = set()
+        self._released: list[str] = []
+        self._released_before: list[str] = []
+        self._boxes: tuple[list[int], np.ndarray, np.ndarray] | None = None  # keys, low, high [p, 3]: for ``near``
+
+    def use_folder(self, folder: str | Path) -> None:
+        """Write the pages into ``folder`` (the run's spill folder, kept with its checkpoint), not a
+        temporary one; before the first page."""
+        if self._written:
+            raise RuntimeError("use_folder must come before the first page is written")
+        self._folder, self._temporary = Path(folder), False
 
     def __len__(self) -> int:
         return len(self._pages)
@@ -63,9 +80,11 @@ class AnchorPages(Stateful):
     def _store(self, key: int, content: dict[str, torch.Tensor], page: Page) -> None:
         if self._folder is None:
             self._folder = Path(tempfile.mkdtemp(prefix="giga-map-pages-"))
+        self._folder.mkdir(parents=True, exist_ok=True)
         with replacing(self._folder / page.file) as tmp:
             torch.save({k: v.detach().cpu() for k, v in content.items()}, tmp)
         self._pages[key] = page
+        self._boxes = None
 
     def follow(self, ids: np.ndarray, corrections: np.ndarray) -> None:
         """Move the points of the anchors made by keyframes ``ids`` [u] by their ``corrections``
@@ -78,12 +97,24 @@ class AnchorPages(Stateful):
             if moved.any():
                 T = corrections[order[at[moved]]]
                 page.points[moved] = np.einsum("bij,bj->bi", T[:, :3, :3], page.points[moved]) + T[:, :3, 3]
+                self._boxes = None
 
     def near(self, centres: np.ndarray, radius: float) -> list[int]:
-        """Pages with a point within ``radius`` of any of ``centres`` [m, 3]."""
-        c = np.asarray(centres, np.float64)
-        return [key for key, page in self._pages.items()
-                if (((page.points[:, None, :] - c[None]) ** 2).sum(axis=2) <= radius * radius).any()]
+        """Pages with a point within ``radius`` of any of ``centres`` [m, 3]. The pages' bounding boxes
+        are tested all at once, so that a drive that has left thousands of pages behind checks only
+        those within reach point by point."""
+        c = np.asarray(centres, np.float64).reshape(-1, 3)
+        if not self._pages:
+            return []
+        if self._boxes is None:
+            keys = list(self._pages)
+            self._boxes = (keys, np.stack([self._pages[k].points.min(axis=0) for k in keys]),
+                           np.stack([self._pages[k].points.max(axis=0) for k in keys]))
+        keys, low, high = self._boxes
+        gap = np.maximum(np.maximum(low[:, None] - c[None], c[None] - high[:, None]), 0.0)  # [p, m, 3]
+        reach = ((gap ** 2).sum(axis=2) <= radius * radius).any(axis=1)
+        return [key for key, hit in zip(keys, reach.tolist(), strict=True) if hit and
+                (((self._pages[key].points[:, None, :] - c[None]) ** 2).sum(axis=2) <= radius * radius).any()]
 
     def read(self, key: int, remove: bool = True) -> dict[str, torch.Tensor]:
         """The content of page ``key``; with ``remove`` the page is gone from disk and from the list."""
@@ -91,11 +122,19 @@ class AnchorPages(Stateful):
         content = torch.load(path, weights_only=True)
         if remove:
             del self._pages[key]
-            path.unlink()
+            self._boxes = None
+            if path.name in self._checkpointed:
+                self._released.append(path.name)
+            else:
+                path.unlink()
         return content
 
     def keys(self) -> list[int]:
         return list(self._pages)
+
+    def files(self) -> list[Path]:
+        """The pages' files."""
+        return [self._folder / page.file for page in self._pages.values()]
 
     def voxels(self, level: int, size: float) -> np.ndarray:
         """[m, 3] voxels of side ``size`` that paged anchors of ``level`` hold (the map adds none there)."""
@@ -103,19 +142,38 @@ class AnchorPages(Stateful):
         return np.floor(np.concatenate(parts) / size).astype(np.int64) if parts else np.zeros((0, 3), np.int64)
 
     def close(self) -> None:
-        if self._folder is not None:
+        """A temporary folder is removed; the run's stays, for its checkpoint (the run removes it)."""
+        if self._folder is not None and self._temporary:
             shutil.rmtree(self._folder, ignore_errors=True)
             self._folder = None
 
-    # -- checkpoints: the pages' content goes into the checkpoint ----------------------------------
+    # -- checkpoints ---------------------------------------------------------------------------------
     def state_dict(self) -> dict:
-        return {"pages": {key: (page, self.read(key, remove=False)) for key, page in self._pages.items()},
-                "written": self._written}
+        """The pages by file name in the run's folder, their content in a temporary one's.
+
+        Called as a checkpoint is about to be written, so the one before is whole on disk: the
+        files only the one before that needed can go."""
+        if self._temporary:
+            return {"pages": {key: (page, self.read(key, remove=False)) for key, page in self._pages.items()},
+                    "written": self._written}
+        for name in self._released_before:
+            (self._folder / name).unlink(missing_ok=True)
+        self._released_before, self._released = self._released, []
+        self._checkpointed = {page.file for page in self._pages.values()}
+        return {"pages": dict(self._pages), "written": self._written}
 
     def load_state_dict(self, state: dict) -> None:
-        self._folder = getattr(self, "_folder", None)  # a checkpoint's own copy is built without __init__
         self.close()
-        self._pages = {}
-        for key, (page, content) in state["pages"].items():
-            self._store(key, content, page)
+        self._pages, self._boxes = {}, None
+        for key, value in state["pages"].items():
+            if isinstance(value, Page):  # a file in the run's folder
+                if self._temporary or not (self._folder / value.file).is_file():
+                    where = "no run folder" if self._temporary else self._folder
+                    raise CheckpointError(f"the checkpoint's map page {value.file} is not in {where}: resume the "
+                                          "run with `giga resume=RUN_DIR`, whose spill/ folder holds its pages")
+                self._pages[key] = value
+            else:
+                self._store(key, value[1], value[0])
+        self._checkpointed = {page.file for page in self._pages.values()}
+        self._released, self._released_before = [], []
         self._written = state["written"]

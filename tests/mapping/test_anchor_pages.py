@@ -119,3 +119,47 @@ def test_a_checkpoint_holds_the_pages(street_keyframes, tmp_path):
 def test_a_bad_budget_is_one_sentence():
     with pytest.raises(ConfigError, match="map.resident_anchors must be >= 1"):
         HashLoDMap(device="cpu", resident_anchors=0)
+
+
+def test_in_a_run_folder_checkpoints_refer_to_the_pages_and_keep_them_while_one_needs_them(street_keyframes,
+                                                                                            tmp_path):
+    from giga.checkpoint import CheckpointError
+
+    folder = tmp_path / "spill" / "map"
+    paged = HashLoDMap(device="cpu", iterations=0, **SMALL, **BUDGET)
+    paged.keep_files_in(folder)
+    temporary = mapped(street_keyframes, **BUDGET)
+    try:
+        for kf in street_keyframes:
+            paged.insert(kf)
+        files = set(folder.iterdir())
+        assert len(files) == len(paged._pages) > 0
+        save_checkpoint(tmp_path / "a.pt", {"map": paged.state_dict()})
+        save_checkpoint(tmp_path / "whole.pt", {"map": temporary.state_dict()})
+        assert (tmp_path / "a.pt").stat().st_size < 0.8 * (tmp_path / "whole.pt").stat().st_size  # no page copied
+        expected = as_set(paged)
+        start = Camera(street_keyframes[0].pose, street_keyframes[0].frame.intrinsics)
+        paged.gaussians_for(start)  # pages come back into memory ...
+        on_disk = set(folder.iterdir())
+        released, back = files - on_disk, files - set(paged._pages.files())
+        assert back and not released  # ... and stay on disk: checkpoint a refers to them
+
+        resumed = HashLoDMap(device="cpu", iterations=0, **SMALL, **BUDGET)
+        resumed.keep_files_in(folder)
+        resumed.load_state_dict(load_checkpoint(tmp_path / "a.pt")["map"])
+        np.testing.assert_array_equal(as_set(resumed), expected)
+        resumed.close()
+        assert set(folder.iterdir()) == on_disk  # closing leaves the run's files to the run
+
+        paged.state_dict()  # checkpoint b, about to be written: a may still be the latest on disk
+        assert back <= set(folder.iterdir())
+        paged.state_dict()  # checkpoint c: b is on disk, and b does not need them
+        assert not back & set(folder.iterdir())
+
+        (folder / next(iter(files - back)).name).unlink()
+        with pytest.raises(CheckpointError, match="resume the run"):
+            HashLoDMap(device="cpu", iterations=0, **SMALL, **BUDGET).load_state_dict(
+                load_checkpoint(tmp_path / "a.pt")["map"])  # no run folder given
+    finally:
+        paged.close()
+        temporary.close()
