@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
@@ -22,8 +22,8 @@ from giga.pipeline import Components
 
 log = logging.getLogger("giga")
 
-#: groups in build order; "none" options are empty configs and build to None.
-GROUPS = ("depth", "tracker", "map", "renderer", "loop", "backend")
+#: groups in build order (the interfaces' pipeline order); "none" options are empty configs and build to None.
+GROUPS = tuple(INTERFACES)
 
 
 @dataclass
@@ -35,13 +35,6 @@ class Fallback:
 
     def as_dict(self) -> dict[str, str]:
         return {"requested": self.requested, "used": self.used, "reason": self.reason}
-
-
-@dataclass
-class Built:
-    dataset: Any
-    components: Components
-    fallbacks: list[Fallback] = field(default_factory=list)
 
 
 def check_config(cfg: DictConfig) -> None:
@@ -139,25 +132,24 @@ def capabilities(dataset) -> dict[str, bool]:
     return {"gt_poses": dataset.has_gt_poses, "gt_depth": dataset.has_gt_depth}
 
 
+def _missing(component_or_class, have: dict[str, bool]) -> str | None:
+    """The first dataset capability a component (or its class) ``requires`` that ``have`` lacks, in words."""
+    return next((need.replace("_", " ") for need in getattr(component_or_class, "requires", ())
+                 if not have.get(need, False)), None)
+
+
 def _unmet(node, have: dict[str, bool]) -> str | None:
-    """The first dataset requirement of the class an option names that ``have`` lacks."""
-    if _is_none(node):
-        return None
+    """What the dataset lacks for the class an option names."""
     from hydra.utils import get_class
 
-    for need in getattr(get_class(node._target_), "requires", ()):
-        if not have.get(need, False):
-            return need.replace("_", " ")
-    return None
+    return None if _is_none(node) else _missing(get_class(node._target_), have)
 
 
 def check_requirements(dataset, components: Components, choices: dict[str, str]) -> None:
     """Components that need ground truth fail now, not at frame 0, when the dataset lacks it."""
     have = capabilities(dataset)
     for group, component in components.items():
-        for need in getattr(component, "requires", ()):
-            if not have.get(need, False):
-                raise ConfigError(
-                    f"{group}={choices.get(group, '?')} needs {need.replace('_', ' ')}, which "
-                    f"data={choices.get('data', '?')} does not have: choose another {group} option"
-                )
+        missing = _missing(component, have)
+        if missing:
+            raise ConfigError(f"{group}={choices.get(group, '?')} needs {missing}, which "
+                              f"data={choices.get('data', '?')} does not have: choose another {group} option")

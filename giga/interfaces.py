@@ -140,6 +140,11 @@ class LoopDetector(Component, ABC):
         """Wait for detection still running in the background; return the candidates it verified since."""
         return []
 
+    def matched_pixels(self, query_id: int, match_id: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """The pixels [n, 2] of query and match that verified the loop between two keyframes, for its
+        picture; None when the detector keeps none."""
+        return None
+
 
 class Backend(Component, ABC):
     """Optimises keyframe poses over odometry and loop constraints."""

@@ -170,7 +170,7 @@ def _loop_pictures(folder: Path, result, components) -> None:
     from giga.loop.pictures import write_loop_pictures
 
     try:
-        write_loop_pictures(folder, result.keyframes, result.loops, getattr(components.loop, "loop_matches", None))
+        write_loop_pictures(folder, result.keyframes, result.loops, components.loop.matched_pixels)
     except Exception:  # a picture must not lose the run's outputs
         _failed("writing the loop pictures")
 

@@ -38,7 +38,7 @@ import numpy as np
 from giga.callbacks.base import Callback
 from giga.checkpoint import CheckpointError, CheckpointPlan, Stateful, save_checkpoint
 from giga.geometry import inverse, is_finite_pose, pose_problem, project_to_se3, relative, se3_exp, se3_log
-from giga.interfaces import Backend, DepthModel, LoopDetector, MapRepresentation, Renderer, Tracker
+from giga.interfaces import INTERFACES, Backend, DepthModel, LoopDetector, MapRepresentation, Renderer, Tracker
 from giga.keyframe_store import KeyframeStore, OnDemand
 from giga.map_worker import Corrections, KeyframeWork, Mapped, MapWorker
 from giga.types import Camera, Frame, Gaussians, Keyframe, LoopCandidate, PoseUpdates, TrackingContext, TrackResult
@@ -58,7 +58,7 @@ class Components:
     backend: Backend | None = None
 
     def items(self) -> list[tuple[str, Any]]:
-        return [(g, getattr(self, g)) for g in ("depth", "tracker", "map", "renderer", "loop", "backend")]
+        return [(g, getattr(self, g)) for g in INTERFACES]
 
     def describe(self) -> dict[str, str | None]:
         return {group: (c.describe() if c is not None else None) for group, c in self.items()}

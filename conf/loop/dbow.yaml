@@ -1,5 +1,5 @@
 # Bag-of-words loop detection (DBoW2-style, pure Python) with geometric verification; runs on a
-# background thread beside tracking. Authors' defaults (REFERENCE.md) where they give one.
+# background thread beside tracking. The authors' defaults where they give one.
 _target_: giga.loop.dbow.DBoWLoopDetector
 vocabulary: null          # a .npz from `giga-vocab`; null: giga's own, trained from its synthetic street and cached
 vocabulary_k: 10          # built-in vocabulary: branching factor of the tree (DBoW2's usual 10)

@@ -1,6 +1,6 @@
 # GigaSLAM's hierarchical hash LoD map: sparse voxel anchors per level, decoded by shared MLPs; map.levels=1 keeps only the finest level and no bands (Scaffold-GS-like).
 _target_: giga.mapping.hash_lod.HashLoDMap
-levels: 5                                  # use the first `levels` voxel sizes and the first levels-1 bands
+levels: null                               # use the first `levels` voxel sizes and the first levels-1 bands (null: all)
 voxel_sizes: [0.1, 0.25, 1.0, 5.0, 25.0]   # metres per level, fine to coarse
 bands: [20.0, 40.0, 80.0, 160.0]           # camera-distance switches between levels, metres
 n_offsets: 24                              # Gaussians per anchor

@@ -10,5 +10,5 @@ iterations: 2          # steps per keyframe over the window (paper: 100; 3 costs
 coverage_alpha: 0.5    # add points only where the map renders alpha < 0.5 (or too far behind them)
 threads: null          # every core: with OpenMP's idle threads sleeping (giga sets OMP_WAIT_POLICY=PASSIVE) a
                        # second thread helps alone and beside another job
-refine_iterations: 150 # final colour refinement: on the no-argument run +21 s, PSNR 24.3 -> 26.2 dB, LPIPS 0.22 -> 0.15
+refine_iterations: 150 # final colour refinement (its cost and gain: docs/benchmarks.md, "Foundation")
 cpu_fallback: null     # this is the CPU budget

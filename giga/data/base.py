@@ -52,12 +52,6 @@ def require_dir(path: Path, what: str) -> Path:
     return path
 
 
-def require_file(path: Path, what: str) -> Path:
-    if not path.is_file():
-        raise DatasetError(f"{what} {path} does not exist")
-    return path
-
-
 def check_same_length(what: str, path: Path | str, n: int, n_images: int) -> None:
     if n != n_images:
         raise DatasetError(f"{what} {path} has {n} entries but the sequence has {n_images} images: they must match")

@@ -56,7 +56,7 @@ class DBoWLoopDetector(LoopDetector, Stateful):
     def __init__(self, vocabulary: str | None = None, vocabulary_k: int = 10, vocabulary_depth: int = 4,
                  n_features: int = 500, image_scale: float = 0.5, min_width: int = 480, n_levels: int = 3,
                  top_k: int = 4, min_gap: int = 50, min_score: float = 0.034, min_relative_score: float = 0.8,
-                 consecutive_hits: int = 3, consistency_radius: int = 3, nms_radius: int = 25,
+                 consecutive_hits: int = 1, consistency_radius: int = 3, nms_radius: int = 25,
                  match_ratio: float = 0.8, min_inliers: int = 30, min_inlier_ratio: float = 0.3,
                  ransac_threshold_px: float = 2.0, max_depth_m: float = 50.0, max_rotation_std_deg: float = 0.15,
                  asynchronous: bool = True):
@@ -103,6 +103,9 @@ class DBoWLoopDetector(LoopDetector, Stateful):
 
     def drain(self) -> list[LoopCandidate]:
         return [] if self._worker is None else self._worker.drain()
+
+    def matched_pixels(self, query_id: int, match_id: int) -> tuple[np.ndarray, np.ndarray] | None:
+        return self.loop_matches.get((query_id, match_id))
 
     def close(self) -> None:
         if self._worker is not None:

@@ -8,7 +8,7 @@ loop (``gt_proximity``) gets the two images alone.
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import cv2
@@ -43,14 +43,16 @@ def loop_picture(query: Keyframe, match: Keyframe, pixels: tuple[np.ndarray, np.
 
 
 def write_loop_pictures(folder: Path, keyframes: Sequence[Keyframe], loops: Sequence[LoopCandidate],
-                        matches: Mapping[tuple[int, int], tuple[np.ndarray, np.ndarray]] | None = None) -> list[Path]:
-    """One PNG per loop in ``folder``; returns the files written."""
+                        matched_pixels: Callable[[int, int], tuple[np.ndarray, np.ndarray] | None] | None = None,
+                        ) -> list[Path]:
+    """One PNG per loop in ``folder`` (with the verifying matches ``matched_pixels(query, match)``
+    gives); returns the files written."""
     written = []
     for n, loop in enumerate(loops):
         if not (0 <= loop.query_id < len(keyframes) and 0 <= loop.match_id < len(keyframes)):
             continue
         q, m = keyframes[loop.query_id], keyframes[loop.match_id]
-        image = loop_picture(q, m, (matches or {}).get((loop.query_id, loop.match_id)))
+        image = loop_picture(q, m, matched_pixels(loop.query_id, loop.match_id) if matched_pixels else None)
         folder.mkdir(parents=True, exist_ok=True)
         path = folder / f"loop_{n:04d}_q{q.frame.index:04d}_m{m.frame.index:04d}.png"
         cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))

@@ -59,7 +59,7 @@ from giga.mapping.patches import pixel_patches
 from giga.mapping.ply import load_ply, save_ply
 from giga.mapping.spatial_hash import VoxelHashTable
 from giga.mapping.views import View, ViewCache
-from giga.render.rasterize_torch import ALPHA_MIN
+from giga.render.inputs import ALPHA_MIN
 from giga.types import Camera, Gaussians, Keyframe, PoseUpdates
 
 __all__ = ["HashLoDMap", "load_ply"]
@@ -107,11 +107,11 @@ class HashLoDMap(MapRepresentation, Stateful):
         pixel_subsample: int = 26,
         band_slack: float = 0.05,
         initial_opacity: float = 0.5,
-        sky_distance: float = 0.0,
+        sky_distance: float = 1000.0,
         coverage_alpha: float = 0.0,
-        fill_landmarks: bool = False,
+        fill_landmarks: bool = True,
         iterations: int = 100,
-        refine_iterations: int = 0,
+        refine_iterations: int = 1000,
         lambda_l1: float = 0.95,
         lambda_dssim: float = 0.0,
         lambda_depth: float = 0.05,

@@ -17,6 +17,12 @@ import torch
 NEAR_PLANE = 0.01
 #: Added to the 2D covariance's diagonal (pixels^2): gsplat's eps2d low-pass filter.
 EPS2D = 0.3
+#: Compositing, as in 3DGS (these three must match giga/render/csrc/rasterize.h): a Gaussian whose
+#: alpha is below ALPHA_MIN draws nothing, alpha is clamped to ALPHA_MAX, and a pixel stops once its
+#: transmittance falls below T_MIN.
+ALPHA_MIN = 1.0 / 255.0
+ALPHA_MAX = 0.99
+T_MIN = 1e-4
 
 
 @dataclass(frozen=True)

@@ -26,12 +26,9 @@ from dataclasses import dataclass
 
 import torch
 
-from giga.render.inputs import EPS2D, NEAR_PLANE, View, check_inputs
+from giga.render.inputs import ALPHA_MAX, ALPHA_MIN, EPS2D, NEAR_PLANE, T_MIN, View, check_inputs
 from giga.render.quaternions import quat_to_rotmat
 
-ALPHA_MIN = 1.0 / 255.0  # these three must match giga/render/csrc/rasterize.h
-ALPHA_MAX = 0.99
-T_MIN = 1e-4
 BLOCK = 16  # pixels per side of a compositing block: bounds memory, does not change the result
 
 

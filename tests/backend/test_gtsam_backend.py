@@ -3,11 +3,9 @@ trajectory's graph, and the fallback when gtsam is missing."""
 
 import importlib.util
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
-from omegaconf import OmegaConf
 
 from giga.backend import gtsam_graph, lie
 from giga.backend.gtsam_backend import GtsamBackend
@@ -20,7 +18,12 @@ from giga.types import Keyframe, LoopCandidate, TrackResult
 
 needs_gtsam = pytest.mark.skipif(importlib.util.find_spec("gtsam") is None,
                                  reason="gtsam is not installed: pip install 'giga-slam[gtsam]'")
-CONF = Path(__file__).resolve().parents[2] / "conf" / "backend"
+def backend_config(option: str):
+    """The backend node of ``giga backend=<option>``, composed as a run composes it."""
+    from hydra import compose, initialize_config_module
+
+    with initialize_config_module("giga.conf", version_base="1.3"):
+        return compose("giga", overrides=[f"backend={option}"]).backend
 
 
 @pytest.fixture
@@ -104,14 +107,14 @@ def test_backend_config_falls_back_to_sim3_without_gtsam(monkeypatch):
     from giga.build import _build_group
 
     monkeypatch.setitem(sys.modules, "gtsam", None)
-    component, fallback = _build_group("backend", OmegaConf.load(CONF / "gtsam.yaml"), "gtsam",
-                                       lambda group, option: OmegaConf.load(CONF / f"{option}.yaml"), {})
+    component, fallback = _build_group("backend", backend_config("gtsam"), "gtsam",
+                                       lambda group, option: backend_config(option), {})
     assert isinstance(component, Sim3Backend) and (fallback.requested, fallback.used) == ("gtsam", "sim3")
 
 
 @needs_gtsam
 def test_backend_configs_build_the_same_graph_settings():
-    sim3, gtsam_cfg = (OmegaConf.load(CONF / f"{name}.yaml") for name in ("sim3", "gtsam"))
+    sim3, gtsam_cfg = (backend_config(name) for name in ("sim3", "gtsam"))
     assert {k: v for k, v in sim3.items() if k != "_target_"} == {k: v for k, v in gtsam_cfg.items() if k != "_target_"}
     backend = GtsamBackend(**{k: v for k, v in gtsam_cfg.items() if k != "_target_"})
     assert isinstance(backend, GtsamBackend)

@@ -31,7 +31,8 @@ CONF = Path(__file__).resolve().parents[2] / "conf" / "loop"
 
 
 def detect(keyframes, **overrides) -> tuple[DBoWLoopDetector, list[LoopCandidate]]:
-    detector = DBoWLoopDetector(**{"min_gap": GAP, "asynchronous": False, **overrides})
+    # the authors' three consecutive hits (conf/loop/dbow.yaml ships one)
+    detector = DBoWLoopDetector(**{"min_gap": GAP, "asynchronous": False, "consecutive_hits": 3, **overrides})
     loops = [loop for kf in keyframes for loop in detector.add_keyframe(kf)]
     return detector, loops
 
@@ -110,7 +111,7 @@ def test_loop_closure_lowers_the_ate_of_a_drifting_run(vocab, street, tmp_path):
     result, components = results["dbow"]
     assert len(result.loops) == 1
     assert ate["dbow"] < 0.5 * ate["none"], ate
-    pictures = write_loop_pictures(tmp_path / "loops", result.keyframes, result.loops, components.loop.loop_matches)
+    pictures = write_loop_pictures(tmp_path / "loops", result.keyframes, result.loops, components.loop.matched_pixels)
     q, m = result.keyframes[result.loops[0].query_id], result.keyframes[result.loops[0].match_id]
     assert [p.name for p in pictures] == [f"loop_0000_q{q.frame.index:04d}_m{m.frame.index:04d}.png"]
 

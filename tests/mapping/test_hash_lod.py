@@ -176,7 +176,7 @@ def test_landmarks_grow_the_map_without_depth():
     landmarks = np.stack([(u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z], 1)[::50]
     landmarks = np.concatenate([landmarks, [[np.nan, 0, 1], [0, 0, -1]]])  # junk is dropped
     track = TrackResult(kf.pose, True, landmarks=landmarks)
-    m = make_map()
+    m = make_map(fill_landmarks=False)  # the landmarks themselves, not a depth map filled between them
     m.insert(dataclasses.replace(kf, depth=None, track=track))
     assert 0 < m.stats()["n_anchors"] <= 2 * (len(landmarks) - 2)  # a point near a switch feeds two levels
     with pytest.warns(BadDepthWarning):

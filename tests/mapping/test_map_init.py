@@ -13,7 +13,7 @@ from giga.mapping.expansion import keyframe_points
 from giga.mapping.fitting import torch_threads
 from giga.mapping.hash_lod import HashLoDMap
 from giga.mapping.patches import patch_grid, pixel_patches
-from giga.render.rasterize_torch import ALPHA_MIN
+from giga.render.inputs import ALPHA_MIN
 from giga.testing.contracts import keyframes_from
 from giga.types import Camera, DepthPrediction, Gaussians, Intrinsics
 
@@ -101,7 +101,7 @@ def test_the_long_street_reaches_the_coarsest_level():
                            end=2)
     frames = tuple(data)
     assert max(float(f.gt_depth.max()) for f in frames) > 160.0  # hills beyond the last band
-    m = HashLoDMap(device="cpu", pixel_subsample=1)  # no sky points: level 4 holds only the hills
+    m = HashLoDMap(device="cpu", pixel_subsample=1, sky_distance=0.0)  # no sky points: level 4 holds only the hills
     for kf in keyframes_from(frames):
         m.insert(kf)
     per_level = m.stats()["n_anchors_per_level"]

@@ -205,7 +205,8 @@ def test_fault_injection_on_real_kitti_frames(kitti_frames):
     kinds = ["real"] * 6 + ["black"] + ["real"] * 4 + ["duplicate"] + ["real"] * 3 + ["noise"] + ["real"] * 3 \
         + ["rotated"] + ["real"] * 8
     sequence = [replace(frame, index=i) for i, frame in enumerate(sequence)]
-    results = run_tracker(DFVOTracker(SIFTFeatures()), sequence)
+    # full-size SIFT: at conf/tracker/features/sift.yaml's 720 px the duplicate is tracked by PnP, not as stationary
+    results = run_tracker(DFVOTracker(SIFTFeatures(contrast_threshold=0.02, resize_max=None)), sequence)
 
     models = [r.diagnostics["model"] for r in results]
     print("models:", " ".join(f"{k[:3]}:{m}" for k, m in zip(kinds, models, strict=True)))

@@ -44,7 +44,7 @@ class DiskLightGlue(LightGlueBackend):
     """
 
     def __init__(self, max_keypoints: int = 2048, device: str = "auto", disk_weights: str | None = None,
-                 lightglue_weights: str | None = None, resize_max: int | None = None,
+                 lightglue_weights: str | None = None, resize_max: int | None = 640,
                  detection_threshold: float = 0.0, nms_window: int = 5, match_threshold: float = 0.1,
                  depth_confidence: float = 0.95, width_confidence: float | str = "auto",
                  mixed_precision: bool | str = "auto"):

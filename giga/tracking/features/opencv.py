@@ -101,8 +101,8 @@ def hamming(da: np.ndarray, db: np.ndarray) -> np.ndarray:
 class SIFTFeatures(_OpenCVBackend):
     """OpenCV SIFT with ``max_keypoints`` strongest features."""
 
-    def __init__(self, max_keypoints: int = 2048, ratio: float = 0.8, contrast_threshold: float = 0.02,
-                 resize_max: int | None = None):
+    def __init__(self, max_keypoints: int = 2048, ratio: float = 0.8, contrast_threshold: float = 0.04,
+                 resize_max: int | None = 720):
         super().__init__(ratio, resize_max)
         self.max_keypoints, self.contrast_threshold = max_keypoints, contrast_threshold
 

@@ -54,7 +54,7 @@ class PhotometricTracker(Tracker, Stateful):
         min_alpha: float = 0.5,
         min_gradient: float = 0.01,
         depth_weight: float = 0.05,
-        patience: int = 10,
+        patience: int = 20,
         min_improvement: float = 1e-4,
         min_coverage: float = 0.1,
         first_pose: str = "identity",
