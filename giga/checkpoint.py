@@ -218,7 +218,7 @@ class _Stored:
 
     def array(self, i: int) -> np.ndarray:
         dtype, shape, offset, size = self._table[i]
-        return np.frombuffer(self._data[offset:offset + size].tobytes(), np.dtype(dtype)).reshape(shape).copy()
+        return self._data[offset:offset + size].copy().view(dtype).reshape(shape)  # the copy is aligned
 
 
 def _exact_json(value: list) -> str | None:
@@ -251,7 +251,7 @@ def _decode(value: Any, arena: _Stored) -> Any:
     if kind == "a":
         return arena.array(value["i"])
     if kind == "ndarray":
-        return np.frombuffer(value["data"].numpy().tobytes(), np.dtype(value["dtype"])).reshape(value["shape"]).copy()
+        return value["data"].numpy().copy().view(value["dtype"]).reshape(value["shape"])
     if kind == "json":
         return json.loads(value["text"])
     if kind == "scalar":

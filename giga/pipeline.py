@@ -218,7 +218,7 @@ class Pipeline:
         return True
 
     _STATELESS = ("depth", "renderer")  # by contract they keep nothing between calls
-    _RESULT_STATE = ("frames", "keyframe_poses", "loops", "map_stats", "heldout", "stage_s", "wall_s")
+    _RESULT_STATE = ("loops", "map_stats", "heldout", "stage_s")  # as they are; frames, poses and time below
 
     def run(self, frames, keyframes: KeyframeStore | None = None, resume: dict | None = None) -> RunResult:
         """Process every frame of ``frames`` (any iterable of ``Frame``), keeping the keyframes in
@@ -515,6 +515,7 @@ class Pipeline:
             setattr(result, name, state["result"][name])
         result.frames = FrameRecord.from_columns(state["result"]["frames"])
         result.keyframe_poses = list(state["result"]["keyframe_poses"])
+        result.wall_s = state["result"]["wall_s"]
         self._non_keyframes, self.rng = state["pipeline"]["non_keyframes"], state["pipeline"]["rng"]
         _set_global_rng_state(state["global_rng"])
         if self.c.map is not None and self.c.renderer is not None:

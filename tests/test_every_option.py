@@ -5,21 +5,14 @@ user's run."""
 from __future__ import annotations
 
 import pytest
-from hydra import compose, initialize_config_module
-from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
 from giga.build import _build_group, capabilities, instantiate
 from giga.interfaces import INTERFACES
 from giga.plugins.catalog import list_options
+from giga.testing.configs import composed
 
 OPTIONS = list_options()
-
-
-def composed(*overrides: str):
-    GlobalHydra.instance().clear()
-    with initialize_config_module("giga.conf", version_base="1.3"):
-        return compose("giga", overrides=list(overrides))
 
 
 def options(group: str) -> list[str]:

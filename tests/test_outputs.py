@@ -7,7 +7,6 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_module
 
 from giga.callbacks.journal import JournalCallback
 from giga.data.synthetic import SyntheticStreet
@@ -15,6 +14,7 @@ from giga.eval.trajectory_io import read_trajectory
 from giga.geometry import make_pose
 from giga.outputs import frame_counts, run_status, write_run
 from giga.pipeline import Components, FrameRecord, Pipeline, RunResult
+from giga.testing.configs import composed
 from giga.tracking.ground_truth import GroundTruthTracker
 from giga.types import TrackResult
 
@@ -24,8 +24,7 @@ N = 12
 @pytest.fixture(scope="module")
 def cfg():
     """The real composed config, without the image metrics (no map here)."""
-    with initialize_config_module(version_base="1.3", config_module="giga.conf"):
-        return compose("giga", overrides=["eval.image_metrics=false", "output.save_map=false"])
+    return composed("eval.image_metrics=false", "output.save_map=false")
 
 
 @pytest.fixture(scope="module")

@@ -482,15 +482,14 @@ class HashLoDMap(MapRepresentation, Stateful):
         """Anchors ``idx`` to disk, one page per distinct ``cell`` [n]."""
         for c in torch.unique(cell):
             rows = idx[cell == c]
-            content = {"positions": self.positions[rows], "levels": self.levels[rows],
-                       "keyframe_ids": self.keyframe_ids[rows]}
-            made_by = torch.unique(self.keyframe_ids[rows])
+            positions, levels, made = self.positions[rows], self.levels[rows], self.keyframe_ids[rows]
+            content = {"positions": positions, "levels": levels, "keyframe_ids": made}
+            made_by = torch.unique(made)
             content["pose_ids"] = made_by
             content["poses"] = torch.as_tensor(np.stack([self.keyframes.poses[int(k)] for k in made_by.tolist()]))
             for name, (value, m, v, t) in self.params.take("anchor", rows).items():
                 content.update({f"{name}/value": value, f"{name}/m": m, f"{name}/v": v, f"{name}/t": t})
-            self._pages.write(content, self.positions[rows].double().cpu().numpy(), self.levels[rows].cpu().numpy(),
-                              self.keyframe_ids[rows].cpu().numpy())
+            self._pages.write(content, positions.double().cpu().numpy(), levels.cpu().numpy(), made.cpu().numpy())
         keep = torch.ones(len(self.positions), dtype=torch.bool, device=self.device)
         keep[idx] = False
         self._keep_rows(torch.nonzero(keep).squeeze(1))

@@ -12,6 +12,7 @@ from giga.backend.gtsam_backend import GtsamBackend
 from giga.backend.pose_graph import Edges, cost
 from giga.backend.sim3 import Sim3Backend
 from giga.errors import ComponentUnavailable
+from giga.testing.configs import composed
 from giga.testing.contracts import synthetic_frames
 from giga.testing.drift import drifting_graph, revisits
 from giga.types import Keyframe, LoopCandidate, TrackResult
@@ -20,10 +21,7 @@ needs_gtsam = pytest.mark.skipif(importlib.util.find_spec("gtsam") is None,
                                  reason="gtsam is not installed: pip install 'giga-slam[gtsam]'")
 def backend_config(option: str):
     """The backend node of ``giga backend=<option>``, composed as a run composes it."""
-    from hydra import compose, initialize_config_module
-
-    with initialize_config_module("giga.conf", version_base="1.3"):
-        return compose("giga", overrides=[f"backend={option}"]).backend
+    return composed(f"backend={option}").backend
 
 
 @pytest.fixture
