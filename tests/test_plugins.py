@@ -30,7 +30,7 @@ def test_giga_plugins_lists_the_plugin_with_its_distribution(tmp_path, plugin_en
     options = {(o["group"], o["name"]): o for o in listing["options"]}
     noisy = options[("tracker", "noisy_gt")]
     assert noisy["distribution"] == "giga-dummy-plugin"
-    assert noisy["summary"] == "ground truth with seeded pose noise"
+    assert noisy["summary"] == "Ground truth with seeded pose noise (from giga-dummy-plugin)."
     assert options[("tracker", "gt")]["distribution"] == "giga-slam"
     assert ("experiment", "dummy_noisy") in options
     assert "broken" in listing["failed"] and "broken on purpose" in listing["failed"]["broken"]

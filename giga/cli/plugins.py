@@ -12,19 +12,17 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     from giga.plugins.catalog import EXTERNAL, GROUPS, list_options
-    from giga.plugins.manager import component_specs, load_plugins
+    from giga.plugins.manager import load_plugins
 
     loaded = load_plugins()
     options = list_options()
-    specs = {spec.target: (spec, plugin) for spec, plugin in component_specs(loaded)}
     installed = {(o.group, o.name) for o in options}
     missing = {k: v for k, v in EXTERNAL.items() if k not in installed}
     if args.json:
         print(json.dumps({
             "plugins": loaded.distributions,
             "failed": loaded.failures,
-            "options": [o.__dict__ | {"summary": specs.get(o.target, (None,))[0].summary if o.target in specs else ""}
-                        for o in options],
+            "options": [o.__dict__ for o in options],
             "not_installed": [{"group": g, "name": n, "install": how} for (g, n), how in missing.items()],
         }, indent=2))
         return 0
@@ -35,9 +33,8 @@ def main(argv: list[str] | None = None) -> int:
         rows = [o for o in options if o.group == group]
         print(f"\n{group}:")
         for o in rows:
-            summary = specs[o.target][0].summary if o.target in specs else ""
             target = o.target or "-"
-            print(f"  {o.name:<18} {target:<58} [{o.distribution}]" + (f"  {summary}" if summary else ""))
+            print(f"  {o.name:<18} {target:<58} [{o.distribution}]" + (f"  {o.summary}" if o.summary else ""))
         for (g, n), how in missing.items():
             if g == group:
                 print(f"  {n:<18} (not installed) {how}")

@@ -1,13 +1,16 @@
 """What can be selected: every config option per group, its class and the package it comes from.
 
 Read from Hydra's config repository (giga's ``conf/`` plus every plugin's search path), so the
-catalogue is exactly what ``giga group=option`` accepts.
+catalogue is exactly what ``giga group=option`` accepts. An option's summary is the opening comment
+of its YAML file: the one place it is written.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from importlib import resources
 from importlib.metadata import packages_distributions
+from pathlib import Path
 
 from giga.interfaces import INTERFACES
 
@@ -28,6 +31,7 @@ class Option:
     target: str | None  # None for "none" options and experiments
     distribution: str
     provider: str  # the search path entry that provides the file
+    summary: str = ""
 
 
 def _distribution_of(target: str | None, provider: str) -> str:
@@ -40,6 +44,25 @@ def _distribution_of(target: str | None, provider: str) -> str:
 
     plugin = provider.removeprefix("giga-plugin:")
     return load_plugins().distributions.get(plugin, provider).split(" ")[0]
+
+
+def _opening_comment(source: str, file: str) -> str:
+    """The comment lines a config file starts with, as one line (Hydra's ``# @package`` left out)."""
+    scheme, _, where = source.partition("://")
+    try:
+        if scheme == "pkg":
+            text = resources.files(where.replace("/", ".")).joinpath(file).read_text(encoding="utf-8")
+        else:
+            text = (Path(where) / file).read_text(encoding="utf-8")
+    except (OSError, ModuleNotFoundError):
+        return ""
+    lines = []
+    for line in text.splitlines():
+        if not line.startswith("#"):
+            break
+        if not line.startswith("# @package"):
+            lines.append(line.lstrip("#").strip())
+    return " ".join(lines)
 
 
 def list_options() -> list[Option]:
@@ -60,6 +83,7 @@ def list_options() -> list[Option]:
                 node = loaded.config if loaded is not None else None
                 target = node.get("_target_") if node is not None and group != "experiment" else None
                 provider = loaded.provider if loaded is not None else "?"
-                out.append(Option(group, name, target, _distribution_of(target, provider), provider))
+                summary = _opening_comment(loaded.path, f"{group}/{name}.yaml") if loaded is not None else ""
+                out.append(Option(group, name, target, _distribution_of(target, provider), provider, summary))
     GlobalHydra.instance().clear()
     return out

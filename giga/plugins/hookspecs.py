@@ -22,14 +22,7 @@ def giga_config_search_paths() -> list[str]:
 
     Each entry is a folder laid out like giga's ``conf/``: ``tracker/NAME.yaml`` adds the option
     ``tracker=NAME``, ``experiment/NAME.yaml`` adds ``+experiment=NAME``, and so on. Entries are
-    searched after giga's own configs, in plugin load order.
-    """
-
-
-@hookspec
-def giga_components() -> list[giga.plugins.ComponentSpec]:  # noqa: F821
-    """Return the components this plugin provides, one ``ComponentSpec`` each.
-
-    This is the registry ``giga-plugins`` lists and the contract tests iterate over; a component
-    is selected by the config option whose ``_target_`` names its class.
+    searched after giga's own configs, in plugin load order. These options are the registry of
+    components: ``giga-plugins`` lists them (with each file's opening comment as its summary) and
+    giga's contract tests run on every one.
     """

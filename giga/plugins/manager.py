@@ -17,7 +17,7 @@ from importlib.metadata import entry_points
 
 import pluggy
 
-from giga.plugins import ComponentSpec, hookspecs
+from giga.plugins import hookspecs
 
 GROUP = "giga"
 DISABLE_ENV = "GIGA_DISABLE_PLUGIN_AUTOLOAD"
@@ -86,15 +86,6 @@ def _giga_distribution() -> str:
     from giga import __version__
 
     return f"giga-slam {__version__}"
-
-
-def component_specs(loaded: LoadedPlugins | None = None) -> list[tuple[ComponentSpec, str]]:
-    """(spec, plugin name) for every component declared by a loaded plugin."""
-    loaded = loaded or load_plugins()
-    out = []
-    for name, specs in _call_each(loaded.manager, "giga_components"):
-        out.extend((spec, name) for spec in specs)
-    return out
 
 
 def config_search_paths(loaded: LoadedPlugins | None = None) -> list[tuple[str, str]]:

@@ -235,6 +235,10 @@ class LoopDetectorContract(_Contract):
             assert all(isinstance(c, LoopCandidate) for c in candidates)
             assert not candidates, "a few keyframes of a straight drive hold no revisit"
 
+    def test_drain_returns_what_is_left_as_a_list(self, component):
+        self.test_no_loop_in_a_short_forward_drive(component)
+        assert component.drain() == []
+
 
 class BackendContract(_Contract):
     def test_interface(self, component):
