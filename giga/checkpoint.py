@@ -19,7 +19,9 @@ import dataclasses
 import importlib
 import json
 import random
+import shutil
 from collections import deque
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -58,9 +60,11 @@ class Stateful:
 
     STATE: tuple[str, ...] = ()
     TRANSIENT: tuple[str, ...] = ()
+    APPENDED: tuple[str, ...] = ()  # lists in STATE whose items, once added, never change
 
     def state_dict(self) -> dict[str, Any]:
-        return {name: getattr(self, name) for name in self.STATE}
+        return {name: Appended(getattr(self, name)) if name in self.APPENDED else getattr(self, name)
+                for name in self.STATE}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         missing = [name for name in self.STATE if name not in state]
@@ -84,42 +88,114 @@ def allow_module(package: str) -> None:
     _ALLOWED_MODULES.add(package)
 
 
-def save_checkpoint(path: str | Path, tree: Any) -> None:
-    """Write ``tree`` to ``path`` whole or not at all."""
-    import torch
+class Appended:
+    """A list whose items, once added, never change: a checkpoint writer saves only the new ones."""
 
-    encoded = encode(tree)
-    with replacing(path) as tmp:
-        torch.save(encoded, tmp)
+    def __init__(self, items: list):
+        self.items = items
+
+
+class CheckpointWriter:
+    """A run's checkpoints at ``path``, each one whole or not at all, with the new items of its
+    ``Appended`` lists in one part file in ``parts_folder(path)``."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.parts = parts_folder(self.path)
+        self._lists: dict[str, tuple[int, list[str]]] = {}  # where -> (items saved, the part files holding them)
+        numbers = [int(p.stem) for p in self.parts.glob("*.pt") if p.stem.isdigit()] if self.parts.is_dir() else []
+        self._next_part = max(numbers, default=0) + 1  # a resumed run's parts follow the old ones
+
+    def save(self, tree: Any) -> None:
+        import torch
+
+        ledger = _Ledger(self._lists, f"{self._next_part:06d}.pt")
+        encoded = encode(tree, ledger)
+        if ledger.new:
+            self.parts.mkdir(parents=True, exist_ok=True)
+            with replacing(self.parts / ledger.part) as tmp:
+                torch.save(encode(ledger.new), tmp)
+            self._next_part += 1
+        with replacing(self.path) as tmp:
+            torch.save(encoded, tmp)
+        self._lists = ledger.lists
+        named = {part for _, parts in self._lists.values() for part in parts}
+        for stale in self.parts.glob("*.pt") if self.parts.is_dir() else ():
+            if stale.name not in named:
+                stale.unlink(missing_ok=True)
+
+
+def parts_folder(path: str | Path) -> Path:
+    """Where the checkpoint at ``path`` keeps the items of its appended lists."""
+    return Path(path).with_suffix(".parts")
+
+
+def remove_checkpoint(path: str | Path) -> None:
+    """Delete the checkpoint at ``path`` and its part files (a run that completed)."""
+    Path(path).unlink(missing_ok=True)
+    shutil.rmtree(parts_folder(path), ignore_errors=True)
+
+
+def save_checkpoint(path: str | Path, tree: Any) -> None:
+    """Write ``tree`` to ``path`` whole or not at all (a run keeps one ``CheckpointWriter`` instead)."""
+    CheckpointWriter(path).save(tree)
 
 
 def load_checkpoint(path: str | Path) -> Any:
+    raw = _load(path, "checkpoint")
+    folder = parts_folder(path)
+    return decode(raw, lambda name: decode(_load(folder / name, "checkpoint part")))
+
+
+def _load(path: Path, what: str) -> dict:
     import torch
 
+    if not Path(path).is_file():
+        raise CheckpointError(f"{path} is missing (the {what} was deleted or moved): start a new run")
     try:
         raw = torch.load(path, weights_only=True, map_location="cpu")
     except Exception as exc:  # a cut or foreign file: torch says why in its own words
-        raise CheckpointError(f"{path} is not a readable giga checkpoint ({type(exc).__name__}: "
+        raise CheckpointError(f"{path} is not a readable giga {what} ({type(exc).__name__}: "
                               f"{str(exc).splitlines()[0] if str(exc) else ''}): start a new run") from None
     if not _is_encoded(raw):
-        raise CheckpointError(f"{path} is not a checkpoint of this version of giga: start a new run")
-    return decode(raw)
+        raise CheckpointError(f"{path} is not a {what} of this version of giga: start a new run")
+    return raw
+
+
+class _Ledger:
+    """What one checkpoint adds to the appended lists: the new items by where they lie in the tree,
+    for the part file ``part``, and each list's part files once it is written."""
+
+    def __init__(self, lists: dict[str, tuple[int, list[str]]], part: str):
+        self.part, self.new, self.lists, self._before = part, {}, {}, lists
+
+    def add(self, where: str, items: list) -> list[str]:
+        """The part files of ``items`` once this checkpoint is written."""
+        saved, parts = self._before.get(where, (0, []))
+        if saved > len(items):  # not the list that was saved (a resumed run's first checkpoint)
+            saved, parts = 0, []
+        if saved < len(items):
+            self.new[where] = items[saved:]
+            parts = [*parts, self.part]
+        self.lists[where] = (len(items), parts)
+        return parts
 
 
 # -- encoding ---------------------------------------------------------------------------------------
-def encode(tree: Any) -> dict:
+def encode(tree: Any, ledger: _Ledger | None = None) -> dict:
     """``tree`` in the vocabulary ``torch.load(weights_only=True)`` reads: the encoded tree, and the
-    bytes of its small arrays in one tensor."""
-    arena = _Arena()
+    bytes of its small arrays in one tensor. With a ``ledger``, appended lists are left to their part
+    files; without, saved whole."""
+    arena = _Arena(ledger)
     tree = _encode(tree, arena, "state")
     return {"tree": tree, "arena": arena.tensor(), "arrays": arena.table()}
 
 
-def decode(raw: Any) -> Any:
-    """The tree ``encode`` encoded."""
+def decode(raw: Any, part: Callable[[str], dict] | None = None) -> Any:
+    """The tree ``encode`` encoded; ``part(name)`` reads the decoded part file ``name``."""
     if not _is_encoded(raw):
         raise CheckpointError("not a checkpoint of this version of giga")
-    return _decode(raw["tree"], _Stored(raw["arena"].numpy(), json.loads(raw["arrays"])))
+    return _decode(raw["tree"], _Stored(raw["arena"].numpy(), json.loads(raw["arrays"]), part))
 
 
 def _is_encoded(raw: Any) -> bool:
@@ -138,6 +214,11 @@ def _encode(value: Any, arena: _Arena, where: str) -> Any:
         # map's rows with their spare rows) is saved as it is, as a copy would add its size to memory.
         value = value.detach().cpu()
         return value.clone() if 2 * value.nbytes < value.untyped_storage().nbytes() else value
+    if isinstance(value, Appended):
+        if arena.ledger is None:
+            return _encode(list(value.items), arena, where)
+        return {_KIND: "appended", "n": len(value.items), "parts": arena.ledger.add(where, value.items),
+                "where": where}
     if isinstance(value, list):
         text = _exact_json(value)
         if text is not None:  # one string instead of an object per item (a long run's per-frame figures)
@@ -152,6 +233,10 @@ def _encode(value: Any, arena: _Arena, where: str) -> Any:
     if isinstance(value, dict):
         if all(isinstance(k, str) and k != _KIND for k in value):
             return {k: _encode(v, arena, f"{where}.{k}") for k, v in value.items()}
+        pairs = [[k, v] for k, v in value.items()]
+        text = _exact_json(pairs)
+        if text is not None:  # plain keys and values (a keyframe id -> flag per keyframe): one string
+            return {_KIND: "json_dict", "text": text}
         return {_KIND: "dict", "items": [[_encode(k, arena, where), _encode(v, arena, f"{where}[{k!r}]")]
                                          for k, v in value.items()]}
     if isinstance(value, array.array):
@@ -192,7 +277,8 @@ class _Arena:
     tensor, or even a dict of fields, per array costs memory and time in ``torch.save``, and a long
     run holds tens of thousands)."""
 
-    def __init__(self):
+    def __init__(self, ledger: _Ledger | None = None):
+        self.ledger = ledger  # a run's checkpoint: where the appended lists' new items go
         self._bytes = bytearray()
         self._table: list[tuple[str, list[int], int, int]] = []  # dtype, shape, offset, bytes
 
@@ -211,10 +297,23 @@ class _Arena:
 
 
 class _Stored:
-    """The small arrays of a checkpoint being read."""
+    """The small arrays of a checkpoint being read, and its part files (each read once)."""
 
-    def __init__(self, data: np.ndarray, table: list):
-        self._data, self._table = data, table
+    def __init__(self, data: np.ndarray, table: list, part: Callable[[str], dict] | None):
+        self._data, self._table, self._read, self._parts = data, table, part, {}
+
+    def appended(self, node: dict) -> list:
+        if self._read is None:
+            raise CheckpointError("the checkpoint's lists are in part files, and none was given to read")
+        items = []
+        for name in node["parts"]:
+            if name not in self._parts:
+                self._parts[name] = self._read(name)
+            items += self._parts[name].get(node["where"], [])
+        if len(items) != node["n"]:
+            raise CheckpointError(f"the checkpoint's part files hold {len(items)} items of {node['where']}, "
+                                  f"not {node['n']} (files of another run?): start a new run")
+        return items
 
     def array(self, i: int) -> np.ndarray:
         dtype, shape, offset, size = self._table[i]
@@ -250,6 +349,8 @@ def _decode(value: Any, arena: _Stored) -> Any:
         return {k: _decode(v, arena) for k, v in value.items()}
     if kind == "a":
         return arena.array(value["i"])
+    if kind == "appended":
+        return arena.appended(value)
     if kind == "ndarray":
         return value["data"].numpy().copy().view(value["dtype"]).reshape(value["shape"])
     if kind == "json":
@@ -262,6 +363,8 @@ def _decode(value: Any, arena: _Stored) -> Any:
         return deque((_decode(v, arena) for v in value["items"]), maxlen=value["maxlen"])
     if kind == "set":
         return {_decode(v, arena) for v in value["items"]}
+    if kind == "json_dict":
+        return {k: v for k, v in json.loads(value["text"])}
     if kind == "dict":
         return {_decode(k, arena): _decode(v, arena) for k, v in value["items"]}
     if kind == "array.array":

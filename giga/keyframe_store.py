@@ -2,7 +2,8 @@
 
 A long drive makes thousands of keyframes, and a whole keyframe (its image, its ground-truth depth
 and a network's depth and confidence) is megabytes: kept whole, they outgrow any machine. The store
-keeps every keyframe's pose, track and frame metadata, and the pixels of the newest ``resident``.
+keeps every keyframe's track and frame metadata, its current pose (the tracked one until the backend
+corrects it), and the pixels of the newest ``resident``.
 An older keyframe asked for again is rebuilt: its frame re-read from the dataset (``load_frame``)
 and its depth prediction, which no dataset can give back, from the file it was spilled to when it
 left memory (float32, exactly what was predicted). Held-out views are frame indices, re-read the
@@ -18,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from giga.atomic import replacing
+from giga.checkpoint import Appended
 from giga.depth.cache import decode_depth, encode_depth
 from giga.types import Frame, Keyframe
 
@@ -33,7 +35,8 @@ class KeyframeStore(Sequence[Keyframe]):
             raise ValueError("a bounded keyframe store needs resident >= 1, a frame loader and a spill folder")
         self.load_frame, self.resident = load_frame, resident
         self.spill_dir = None if spill_dir is None else Path(spill_dir)
-        self._keyframes: list[Keyframe] = []
+        self._keyframes: list[Keyframe] = []  # as made: ``Keyframe.pose`` is the tracked pose
+        self._poses: list[np.ndarray] = []  # each keyframe's current world_T_cam
         self._slim: dict[int, bool] = {}  # keyframes whose pixels are not in memory: id -> depth spilled
         self._spilled: set[int] = set()  # keyframes whose depth is on disk (a checkpoint spills resident ones)
         self._views: dict[int, Frame] = {}  # held-out frames by index, kept only without a loader
@@ -43,6 +46,7 @@ class KeyframeStore(Sequence[Keyframe]):
         if kf.id != len(self._keyframes):
             raise ValueError(f"keyframes must arrive in order: expected {len(self._keyframes)}, got {kf.id}")
         self._keyframes.append(kf)
+        self._poses.append(np.array(kf.pose, np.float64))
         if self.resident is not None and len(self._keyframes) > self.resident:
             self._slim_down(len(self._keyframes) - self.resident - 1)
 
@@ -57,6 +61,21 @@ class KeyframeStore(Sequence[Keyframe]):
 
     def __iter__(self) -> Iterator[Keyframe]:
         return (self[i] for i in range(len(self)))
+
+    def pose(self, i: int) -> np.ndarray:
+        """[4, 4] current world_T_cam of keyframe ``i``."""
+        return self._poses[i]
+
+    def set_pose(self, i: int, pose: np.ndarray) -> None:
+        self._poses[i] = np.array(pose, np.float64)
+
+    def posed(self, i: int) -> Keyframe:
+        """Keyframe ``i`` with its current pose."""
+        return self[i].with_pose(self._poses[i])
+
+    def poses(self) -> np.ndarray:
+        """[N, 4, 4] current world_T_cam of every keyframe."""
+        return np.array(self._poses, np.float64).reshape(-1, 4, 4)
 
     def frame_index(self, i: int) -> int:
         """The frame index of keyframe ``i``, without rebuilding it."""
@@ -98,19 +117,21 @@ class KeyframeStore(Sequence[Keyframe]):
         """Every keyframe, without the pixels that can be rebuilt: with a loader, the newest ones'
         depth is spilled now, so that a resumed run rebuilds them all; without one, whole."""
         if self.load_frame is None:
-            return {"keyframes": list(self._keyframes), "slim": dict(self._slim), "views": dict(self._views)}
+            return {"keyframes": Appended(self._keyframes), "poses": self.poses(), "slim": dict(self._slim),
+                    "views": dict(self._views)}
         slim = dict(self._slim)
         for kf in self._keyframes:
             if kf.id not in slim:
                 self._spill(kf)
                 slim[kf.id] = kf.depth is not None
-        return {"keyframes": [_without_pixels(kf) if kf.id not in self._slim else kf for kf in self._keyframes],
-                "slim": slim, "views": {}}
+        keyframes = [_without_pixels(kf) if kf.id not in self._slim else kf for kf in self._keyframes]
+        return {"keyframes": Appended(keyframes), "poses": self.poses(), "slim": slim, "views": {}}
 
     def load_state_dict(self, state: dict) -> None:
         if state["slim"] and self.load_frame is None:
             raise ValueError("the checkpoint's keyframes are re-read from the dataset, and this store has no loader")
         self._keyframes, self._slim, self._views = list(state["keyframes"]), dict(state["slim"]), dict(state["views"])
+        self._poses = list(state["poses"])
         self._spilled = {kf_id for kf_id, spilled in self._slim.items() if spilled}
 
     # -- held-out views -------------------------------------------------------------------------

@@ -158,7 +158,7 @@ def _evaluate(run_dir: Path, alignment: str, metrics: dict) -> dict:
 
 def _image_metrics(result, components, cfg, renders_dir: Path) -> dict:
     try:
-        return evaluate_views(components.map, components.renderer, result.keyframes, result.keyframe_poses,
+        return evaluate_views(components.map, components.renderer, result.keyframes,
                               result.heldout_views(), render_width=cfg.eval.render_width,
                               use_lpips=cfg.eval.lpips, save_dir=renders_dir)
     except Exception as exc:  # evaluation must not lose the trajectory

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from giga.callbacks.base import Callback
-from giga.checkpoint import CheckpointError, CheckpointPlan, Stateful, save_checkpoint
+from giga.checkpoint import Appended, CheckpointError, CheckpointPlan, CheckpointWriter, Stateful
 from giga.geometry import inverse, is_finite_pose, pose_problem, project_to_se3, relative, se3_exp, se3_log
 from giga.interfaces import INTERFACES, Backend, DepthModel, LoopDetector, MapRepresentation, Renderer, Tracker
 from giga.keyframe_store import KeyframeStore, OnDemand
@@ -93,37 +93,13 @@ class FrameRecord:
     diagnostics: dict
     source: str = ""  # the image file it came from
 
-    @staticmethod
-    def columns(frames: Sequence[FrameRecord]) -> dict:
-        """``frames`` as a few arrays: a checkpoint of a long run then encodes a handful of tensors,
-        not several per frame."""
-        gt = [r.gt_pose is not None for r in frames]
-        return {"index": np.array([r.index for r in frames], np.int64),
-                "timestamp": np.array([r.timestamp for r in frames], np.float64),
-                "keyframe_id": np.array([r.keyframe_id for r in frames], np.int64),
-                "is_keyframe": np.array([r.is_keyframe for r in frames], bool),
-                "ref_T_cam": np.array([r.ref_T_cam for r in frames], np.float64).reshape(-1, 4, 4),
-                "has_gt": np.array(gt, bool),
-                "gt_pose": np.array([r.gt_pose for r in frames if r.gt_pose is not None], np.float64).reshape(-1, 4, 4),
-                "tracking_lost": np.array([r.tracking_lost for r in frames], bool),
-                "diagnostics": [r.diagnostics for r in frames], "source": [r.source for r in frames]}
-
-    @staticmethod
-    def from_columns(c: dict) -> list[FrameRecord]:
-        gt = iter(c["gt_pose"])
-        return [FrameRecord(int(c["index"][i]), float(c["timestamp"][i]), int(c["keyframe_id"][i]),
-                            bool(c["is_keyframe"][i]), c["ref_T_cam"][i], next(gt) if c["has_gt"][i] else None,
-                            bool(c["tracking_lost"][i]), c["diagnostics"][i], c["source"][i])
-                for i in range(len(c["index"]))]
-
 
 @dataclass
 class RunResult:
     """Everything a run produced, complete or not."""
 
     frames: list[FrameRecord] = field(default_factory=list)
-    keyframes: KeyframeStore = field(default_factory=KeyframeStore)  # whole keyframes, rebuilt on demand
-    keyframe_poses: list[np.ndarray] = field(default_factory=list)  # current (optimised) world_T_cam
+    keyframes: KeyframeStore = field(default_factory=KeyframeStore)  # rebuilt on demand, with current poses
     loops: list[LoopCandidate] = field(default_factory=list)
     map_stats: list[dict] = field(default_factory=list)  # per keyframe, after its mapping step
     heldout: list[int] = field(default_factory=list)  # positions in ``frames`` of the novel views
@@ -134,13 +110,9 @@ class RunResult:
     callback_errors: list[str] = field(default_factory=list)  # callbacks switched off by their own error
     stage_s: dict[str, float] = field(default_factory=dict)  # seconds spent in each stage (depth, tracking, ...)
 
-    def posed_keyframe(self, i: int) -> Keyframe:
-        """Keyframe ``i`` with its current (optimised) pose."""
-        return self.keyframes[i].with_pose(self.keyframe_poses[i])
-
     def posed_keyframes(self) -> Sequence[Keyframe]:
         """Every keyframe with its current pose, each rebuilt when asked for."""
-        return OnDemand(len(self.keyframes), self.posed_keyframe)
+        return OnDemand(len(self.keyframes), self.keyframes.posed)
 
     @property
     def completed(self) -> bool:
@@ -150,7 +122,7 @@ class RunResult:
         """[N, 4, 4] world_T_cam of every processed frame, following optimised keyframes."""
         if not self.frames:
             return np.zeros((0, 4, 4))
-        return np.stack([self.keyframe_poses[r.keyframe_id] @ r.ref_T_cam for r in self.frames])
+        return np.stack([self.keyframes.pose(r.keyframe_id) @ r.ref_T_cam for r in self.frames])
 
     def timestamps(self) -> np.ndarray:
         return np.array([r.timestamp for r in self.frames], dtype=np.float64)
@@ -204,6 +176,7 @@ class Pipeline:
         self.window_random = window_random
         self.rng = random.Random(seed)
         self.checkpoint = checkpoint if checkpoint is not None and self._can_checkpoint() else None
+        self._checkpoints = None if self.checkpoint is None else CheckpointWriter(self.checkpoint.path)
         self._mapper = None if components.map is None else MapWorker(components.map, components.renderer,
                                                                      map_asynchronous, map_max_behind)
         self._corrections: list[PoseUpdates] = []  # the backend's, not yet sent to the map
@@ -218,7 +191,7 @@ class Pipeline:
         return True
 
     _STATELESS = ("depth", "renderer")  # by contract they keep nothing between calls
-    _RESULT_STATE = ("loops", "map_stats", "heldout", "stage_s")  # as they are; frames, poses and time below
+    _RESULT_STATE = ("loops", "heldout", "stage_s")  # as they are; frames, figures and time below
 
     def run(self, frames, keyframes: KeyframeStore | None = None, resume: dict | None = None) -> RunResult:
         """Process every frame of ``frames`` (any iterable of ``Frame``), keeping the keyframes in
@@ -232,7 +205,7 @@ class Pipeline:
         self._started = time.perf_counter() - result.wall_s  # a resumed run's clock goes on
         self._emit("on_run_start", result)
         try:
-            for frame in frames:
+            for frame in _read(frames, result):
                 self._step(frame, result)
             if self.c.loop is not None:  # loops still being verified in the background
                 with _timed(result, "loop"):
@@ -273,11 +246,10 @@ class Pipeline:
         if is_keyframe:
             kf = Keyframe(id=len(result.keyframes), frame=frame, pose=track.pose, depth=depth, track=track)
             result.keyframes.append(kf)
-            result.keyframe_poses.append(track.pose.copy())
             ref_id, ref_T_cam = kf.id, np.eye(4)
         else:
             ref_id = len(result.keyframes) - 1
-            ref_T_cam = inverse(result.keyframe_poses[ref_id]) @ track.pose
+            ref_T_cam = inverse(result.keyframes.pose(ref_id)) @ track.pose
         record = FrameRecord(
             index=frame.index,
             timestamp=frame.timestamp,
@@ -316,7 +288,7 @@ class Pipeline:
         for i in range(start + 1, end):
             record = result.frames[i]
             pose = before @ se3_exp(step * (i - start) / (end - start))
-            ref_T_cam = inverse(result.keyframe_poses[record.keyframe_id]) @ pose
+            ref_T_cam = inverse(result.keyframes.pose(record.keyframe_id)) @ pose
             result.frames[i] = replace(record, ref_T_cam=ref_T_cam, diagnostics={**record.diagnostics,
                                                                                   "bridged": True})
         self._emit("on_frames_revised", result, result.frames[start + 1:end])
@@ -355,7 +327,7 @@ class Pipeline:
     def _frame_pose(result: RunResult, i: int) -> np.ndarray:
         """[4, 4] current world_T_cam of ``result.frames[i]``, following its optimised keyframe."""
         record = result.frames[i]
-        return result.keyframe_poses[record.keyframe_id] @ record.ref_T_cam
+        return result.keyframes.pose(record.keyframe_id) @ record.ref_T_cam
 
     def _keep_heldout(self) -> bool:
         """Every ``heldout_every``-th non-keyframe is kept for novel-view evaluation (maps only)."""
@@ -365,7 +337,7 @@ class Pipeline:
     def _context(self, result: RunResult) -> TrackingContext:
         if not result.frames:
             return TrackingContext(**self._map_hooks())
-        kf_pose = result.keyframe_poses[-1]
+        kf_pose = result.keyframes.pose(-1)
         return TrackingContext(
             previous_pose=self._frame_pose(result, -1),
             keyframe_pose=kf_pose,
@@ -460,7 +432,7 @@ class Pipeline:
                         self.c.backend.describe(), bad[:5], len(updates))
             return
         for kf_id, pose in zip(updates.keyframe_ids, updates.new_poses, strict=True):
-            result.keyframe_poses[kf_id] = np.array(pose, dtype=np.float64)
+            result.keyframes.set_pose(kf_id, pose)
         self._corrections.append(updates)  # the map applies them in order with its next message
         self._emit("on_pose_updates", result, updates)
 
@@ -470,7 +442,7 @@ class Pipeline:
         recent = list(range(max(0, len(kfs) - self.window_recent), len(kfs)))
         older = range(0, recent[0])
         picked = self.rng.sample(older, min(self.window_random, len(older)))
-        return [result.posed_keyframe(i) for i in sorted(picked) + recent]
+        return [result.keyframes.posed(i) for i in sorted(picked) + recent]
 
     # -- checkpoints -----------------------------------------------------------------------------
     def state(self, result: RunResult, next_index: int) -> dict:
@@ -480,8 +452,10 @@ class Pipeline:
             "meta": dict(self.checkpoint.meta) if self.checkpoint is not None else {},
             "pipeline": {"non_keyframes": self._non_keyframes, "rng": self.rng},
             "result": {**{name: getattr(result, name) for name in self._RESULT_STATE},
-                       "frames": FrameRecord.columns(result.frames),
-                       "keyframe_poses": np.array(result.keyframe_poses, np.float64).reshape(-1, 4, 4),
+                       "map_stats": Appended(result.map_stats),
+                       # the lost frames after the last tracked one are re-placed once tracking returns
+                       "frames": Appended(result.frames[:_settled(result.frames)]),
+                       "frames_to_settle": result.frames[_settled(result.frames):],
                        "wall_s": time.perf_counter() - self._started},
             "keyframes": result.keyframes.state_dict(),
             "components": {group: c.state_dict() for group, c in self.c.items() if isinstance(c, Stateful)},
@@ -494,7 +468,7 @@ class Pipeline:
         self._settle_map(result)  # the map's state is that of every keyframe so far
         try:
             with _timed(result, "checkpoint"):
-                save_checkpoint(self.checkpoint.path, self.state(result, next_index))
+                self._checkpoints.save(self.state(result, next_index))
         except Exception as exc:
             message = f"checkpoint {self.checkpoint.path} failed ({type(exc).__name__}: {exc}); "
             message += "checkpoints switched off"
@@ -513,8 +487,8 @@ class Pipeline:
         result.keyframes.load_state_dict(state["keyframes"])
         for name in self._RESULT_STATE:
             setattr(result, name, state["result"][name])
-        result.frames = FrameRecord.from_columns(state["result"]["frames"])
-        result.keyframe_poses = list(state["result"]["keyframe_poses"])
+        result.frames = [*state["result"]["frames"], *state["result"]["frames_to_settle"]]
+        result.map_stats = state["result"]["map_stats"]
         result.wall_s = state["result"]["wall_s"]
         self._non_keyframes, self.rng = state["pipeline"]["non_keyframes"], state["pipeline"]["rng"]
         _set_global_rng_state(state["global_rng"])
@@ -545,6 +519,25 @@ def _timed(result: RunResult, stage: str) -> Iterator[None]:
         yield
     finally:
         result.stage_s[stage] = result.stage_s.get(stage, 0.0) + time.perf_counter() - start
+
+
+def _settled(frames: Sequence[FrameRecord]) -> int:
+    """How many of ``frames`` will not change: those up to the last one tracked."""
+    n = len(frames)
+    while n and frames[n - 1].tracking_lost:
+        n -= 1
+    return n
+
+
+def _read(frames, result: RunResult) -> Iterator[Frame]:
+    """``frames``, the time taken to read (or make) each counted as the ``reading`` stage."""
+    frames = iter(frames)
+    while True:
+        with _timed(result, "reading"):
+            frame = next(frames, None)
+        if frame is None:
+            return
+        yield frame
 
 
 def _detached(g: Gaussians) -> Gaussians:

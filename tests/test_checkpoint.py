@@ -10,7 +10,18 @@ import torch
 
 from giga.backend.gtsam_backend import GtsamBackend
 from giga.backend.sim3 import Sim3Backend
-from giga.checkpoint import CheckpointError, CheckpointPlan, Stateful, decode, encode, load_checkpoint, save_checkpoint
+from giga.checkpoint import (
+    Appended,
+    CheckpointError,
+    CheckpointPlan,
+    CheckpointWriter,
+    Stateful,
+    decode,
+    encode,
+    load_checkpoint,
+    parts_folder,
+    save_checkpoint,
+)
 from giga.data.synthetic import SyntheticStreet
 from giga.depth.ground_truth import GroundTruthDepth
 from giga.keyframe_store import KeyframeStore
@@ -34,7 +45,7 @@ def test_every_kind_of_value_comes_back_exactly(tmp_path):
     values = {"pose": np.random.default_rng(0).normal(size=(4, 4)), "frame": frame, "ids": {3: (1, "a"), (2, 5): None},
               "flags": np.array([True, False]), "tensor": torch.arange(10)[2:5], "table": table,
               "python_rng": random.Random(4), "numpy_rng": np.random.default_rng(5),
-              "loop": LoopCandidate(4, 1, 0.5, np.eye(4), 30), "inf": float("inf")}
+              "loop": LoopCandidate(4, 1, 0.5, np.eye(4), 30), "inf": float("inf"), "by_id": {7: True, 2: False}}
     save_checkpoint(tmp_path / "c.pt", values)
     back = load_checkpoint(tmp_path / "c.pt")
     np.testing.assert_array_equal(back["pose"], values["pose"])
@@ -48,6 +59,7 @@ def test_every_kind_of_value_comes_back_exactly(tmp_path):
     assert (back["loop"].query_id, back["loop"].match_id, back["loop"].inliers) == (4, 1, 30)
     np.testing.assert_array_equal(back["loop"].match_T_query, np.eye(4))
     assert back["inf"] == float("inf")
+    assert back["by_id"] == {7: True, 2: False} and list(back["by_id"]) == [7, 2]
 
 
 def test_a_checkpoint_names_only_giga_classes(tmp_path):
@@ -94,6 +106,39 @@ def test_a_value_that_cannot_be_saved_is_named():
         encode({"worker": object()})
 
 
+def test_a_run_writes_each_appended_item_once(tmp_path):
+    path = tmp_path / "checkpoint.pt"
+    writer, entries, edges = CheckpointWriter(path), [], []
+
+    def parts() -> dict[str, list]:
+        return {p.name: sorted(decode(torch.load(p, weights_only=True))) for p in sorted(parts_folder(path).glob("*"))}
+
+    for step in range(3):
+        entries += [np.full(3, 10 * step + i) for i in range(2)]
+        if step != 1:  # a list that did not grow adds nothing to the new part
+            edges.append((step, step + 1))
+        writer.save({"loop": {"entries": Appended(entries)}, "edges": Appended(edges), "step": step})
+    assert parts() == {"000001.pt": ["state.edges", "state.loop.entries"], "000002.pt": ["state.loop.entries"],
+                       "000003.pt": ["state.edges", "state.loop.entries"]}
+    part = decode(torch.load(parts_folder(path) / "000002.pt", weights_only=True))
+    assert [e.tolist() for e in part["state.loop.entries"]] == [[10] * 3, [11] * 3]  # the new items only
+    back = load_checkpoint(path)
+    assert back["step"] == 2 and back["edges"] == [(0, 1), (2, 3)]
+    assert [e[0] for e in back["loop"]["entries"]] == [0, 1, 10, 11, 20, 21]
+
+    # A resumed run's writer does not know the old parts: it saves each list whole once, then only
+    # what is new, and deletes the parts no checkpoint names.
+    writer = CheckpointWriter(path)
+    writer.save({"loop": {"entries": Appended(back["loop"]["entries"])}, "edges": Appended(back["edges"]), "step": 3})
+    assert parts() == {"000004.pt": ["state.edges", "state.loop.entries"]}
+    assert [e[0] for e in load_checkpoint(path)["loop"]["entries"]] == [0, 1, 10, 11, 20, 21]
+    save_checkpoint(tmp_path / "plain.pt", {"edges": Appended(edges)})  # a writer of its own: one part
+    assert load_checkpoint(tmp_path / "plain.pt") == {"edges": [(0, 1), (2, 3)]}
+    (parts_folder(path) / "000004.pt").unlink()
+    with pytest.raises(CheckpointError, match=r"000004\.pt is missing .*start a new run"):
+        load_checkpoint(path)
+
+
 @pytest.fixture(scope="module")
 def street():
     return SyntheticStreet(n_frames=40, width=320, height=96)
@@ -127,7 +172,8 @@ def test_a_resumed_run_equals_the_run_never_stopped(street, tmp_path):
     run(street, (f for f in street.frames(0) if f.index < stopped_at), KeyframeStore(street.frame, spill, resident=2),
         plan)
     state = load_checkpoint(plan.path)
-    assert state["next_index"] < stopped_at and len(state["result"]["frames"]["index"]) == state["next_index"]
+    n_saved = len(state["result"]["frames"]) + len(state["result"]["frames_to_settle"])
+    assert state["next_index"] < stopped_at and n_saved == state["next_index"]
     resumed, resumed_params = run(street, street.frames(state["next_index"]),
                                   KeyframeStore(street.frame, spill, resident=2), resume=state)
     assert resumed.completed and len(resumed.frames) == len(whole.frames)

@@ -53,6 +53,23 @@ def test_old_keyframes_leave_memory_and_come_back_exactly(street, tmp_path):
     assert [kf.id for kf in store[1:3]] == [1, 2] and store.frame_index(0) == 0
 
 
+def test_a_corrected_pose_is_the_keyframes_and_survives_a_checkpoint(street, tmp_path):
+    from giga.checkpoint import decode, encode
+
+    store = KeyframeStore(street.frame, tmp_path, resident=1)
+    for kf in keyframes_from(list(street), step=8):
+        store.append(kf)
+    corrected = store.pose(1).copy()
+    corrected[:3, 3] += [0.5, 0.0, -1.0]  # the backend's correction after a loop
+    store.set_pose(1, corrected)
+    np.testing.assert_array_equal(store.posed(1).pose, corrected)
+    assert not np.array_equal(store[1].pose, corrected)  # the keyframe as tracked stays as it was made
+    back = KeyframeStore(street.frame, tmp_path, resident=1)
+    back.load_state_dict(decode(encode(store.state_dict())))
+    np.testing.assert_array_equal(back.poses(), store.poses())
+    np.testing.assert_array_equal(back.posed(1).pose, corrected)
+
+
 def test_a_frame_that_cannot_be_read_again_is_one_sentence(street, tmp_path):
     store = KeyframeStore(lambda i: None, tmp_path, resident=1)
     for kf in keyframes_from(list(street)[:2]):
@@ -77,7 +94,7 @@ def run(street, keyframes):
                             backend=Sim3Backend())
     try:
         result = Pipeline(components, heldout_every=2).run(street, keyframes)
-        views = evaluate_views(components.map, components.renderer, result.keyframes, result.keyframe_poses,
+        views = evaluate_views(components.map, components.renderer, result.keyframes,
                                result.heldout_views(), render_width=160, use_lpips=False)
     finally:
         components.close()

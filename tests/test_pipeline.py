@@ -188,5 +188,5 @@ def test_stage_times_account_for_the_run():
     frames = straight_drive(12)
     tracker = GroundTruthTracker(min_translation_m=0, min_rotation_deg=0, max_interval=4)
     result = Pipeline(Components(tracker=tracker, backend=ShiftSecondKeyframe())).run(frames)
-    assert set(result.stage_s) == {"depth", "tracking", "backend"}
+    assert set(result.stage_s) == {"reading", "depth", "tracking", "backend"}
     assert all(s >= 0 for s in result.stage_s.values()) and sum(result.stage_s.values()) <= result.wall_s

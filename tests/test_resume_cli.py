@@ -46,12 +46,14 @@ def test_kill_9_then_resume_ends_where_the_uninterrupted_run_ends(tmp_path):
     whole = tmp_path / "whole"
     done = run_cli("giga", *ARGS, f"hydra.run.dir={whole}", cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-3000:]
-    assert not (whole / "checkpoint.pt").exists() and not (whole / "spill").exists()  # a completed run keeps neither
+    kept = {"checkpoint.pt", "checkpoint.parts", "spill"}
+    assert not kept & {p.name for p in whole.iterdir()}  # a completed run keeps none of them
 
     run_dir = tmp_path / "killed"
     journaled = killed_after_a_checkpoint(run_dir, tmp_path)
     assert 20 <= journaled < 40 and read_metrics(run_dir)["status"] == "running"
     assert (run_dir / "checkpoint.pt").is_file() and (run_dir / "spill").is_dir()
+    assert list((run_dir / "checkpoint.parts").glob("*.pt"))  # the loop database's entries, the graph's edges
     resumed = run_cli("giga", f"resume={run_dir}", cwd=tmp_path)
     assert resumed.returncode == 0, resumed.stderr[-3000:]
     assert "resuming from" in (run_dir / "giga.log").read_text()
@@ -63,7 +65,7 @@ def test_kill_9_then_resume_ends_where_the_uninterrupted_run_ends(tmp_path):
     assert np.abs(poses - whole_poses).max() < 1e-6
     lines = [json.loads(line) for line in (run_dir / "frames.jsonl").read_text().splitlines()]
     assert [line["index"] for line in lines] == list(range(40))  # the journal restarted from the checkpoint
-    assert not (run_dir / "checkpoint.pt").exists() and not (run_dir / "spill").exists()
+    assert not kept & {p.name for p in run_dir.iterdir()}
 
 
 def test_resume_refuses_what_it_cannot_continue_in_one_sentence(tmp_path):

@@ -31,7 +31,8 @@ DEFAULTS = ["data.width=160", "data.height=48", "tracker=gt", "tracker.min_trans
 
 
 def chunks(lines: list[dict], chunk: int) -> list[dict]:
-    """Per ``chunk`` frames: peak memory (max of the interval peaks) and wall seconds per frame."""
+    """Per ``chunk`` frames: peak memory (max of the interval peaks), wall milliseconds per frame, and
+    of those the milliseconds per frame in each stage of the pipeline."""
     out, previous = [], {"frames": 0, "wall_s": 0.0}
     for end in range(chunk, lines[-1]["frames"] + 1, chunk):
         inside = [line for line in lines if previous["frames"] < line["frames"] <= end]
@@ -39,9 +40,16 @@ def chunks(lines: list[dict], chunk: int) -> list[dict]:
         out.append({"frames": end, "peak_rss_mb": max(line["peak_rss_mb"] for line in inside),
                     "rss_mb": last["rss_mb"], "ms_per_frame": 1e3 * (last["wall_s"] - previous["wall_s"])
                     / (last["frames"] - previous["frames"]), "keyframes": last["keyframes"],
-                    "anchors": last.get("n_anchors"), "on_disk": last.get("n_anchors_on_disk")})
+                    "anchors": last.get("n_anchors"), "on_disk": last.get("n_anchors_on_disk"),
+                    "stage_ms_per_frame": _stage_ms(previous.get("stage_s", {}), last.get("stage_s", {}),
+                                                    last["frames"] - previous["frames"])})
         previous = last
     return out
+
+
+def _stage_ms(before: dict, after: dict, n_frames: int) -> dict:
+    return {k: round(1e3 * (v - before.get(k, 0.0)) / n_frames, 2) for k, v in after.items()
+            if v - before.get(k, 0.0) > 0}
 
 
 def plot(rows: list[dict], path: Path) -> None:
@@ -85,7 +93,8 @@ def main() -> None:
     for r in rows:
         print(f"{r['frames']:>6} frames  peak {r['peak_rss_mb']:7.1f} MB  {r['ms_per_frame']:6.1f} ms/frame  "
               f"{r['keyframes']:>5} keyframes  {r['anchors']} anchors"
-              + ("" if r["on_disk"] is None else f" ({r['on_disk']} on disk)"))
+              + ("" if r["on_disk"] is None else f" ({r['on_disk']} on disk)")
+              + "  " + " ".join(f"{k} {v:.1f}" for k, v in r["stage_ms_per_frame"].items()))
     second, last = rows[min(1, len(rows) - 1)], rows[-1]
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)

@@ -38,6 +38,7 @@ def to_se3(S: np.ndarray) -> np.ndarray:
 class PoseGraphBackend(Backend, Stateful):
     solver_name = "pose graph"  # for the log line
     STATE = ("_poses", "_edges", "_pending_loops", "last_solve")
+    APPENDED = ("_edges",)
 
     def __init__(self, iterations: int = 30, lambda_init: float = 1e-6, tolerance: float = 1e-6,
                  odometry_sigma: tuple[float, float, float] = ODOMETRY_SIGMA,

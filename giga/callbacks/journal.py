@@ -92,7 +92,7 @@ class JournalCallback(Callback):
             "ref_T_cam": pose_row(record.ref_T_cam),
         }
         if record.is_keyframe:
-            line["world_T_cam"] = pose_row(result.keyframe_poses[record.keyframe_id])
+            line["world_T_cam"] = pose_row(result.keyframes.pose(record.keyframe_id))
         if record.gt_pose is not None:
             line["gt_T_cam"] = pose_row(record.gt_pose)
         if revised:

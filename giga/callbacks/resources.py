@@ -2,7 +2,8 @@
 
 Each line: frames processed, wall seconds since the start (a resumed run's go on from its
 checkpoint) and CPU seconds of this process, resident memory now and its peak
-over the interval, keyframes and the map's size. A long drive's memory and speed can be read (and
+over the interval, keyframes, the map's size, and the seconds spent so far in each stage
+(``stage_s``, as in metrics.json). A long drive's memory and speed can be read (and
 plotted, ``experiments/bench/bench_long_run.py``) while it runs, and after a crash.
 """
 
@@ -47,7 +48,8 @@ class ResourceCallback(Callback):
         line = {"frames": len(result.frames), "wall_s": round(time.perf_counter() - self._start, 3),
                 "cpu_s": round(cpu_s() - self._cpu, 3), "rss_mb": _mb(rss_mb()), "peak_rss_mb": _mb(interval_peak_mb()),
                 "keyframes": len(result.keyframes), "keyframes_in_memory": result.keyframes.n_resident,
-                **{k: stats[k] for k in ("n_anchors", "n_anchors_on_disk", "n_gaussians") if k in stats}}
+                **{k: stats[k] for k in ("n_anchors", "n_anchors_on_disk", "n_gaussians") if k in stats},
+                "stage_s": {k: round(v, 3) for k, v in result.stage_s.items()}}
         self._file.write(json.dumps(line) + "\n")
         self._file.flush()
 

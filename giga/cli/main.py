@@ -71,7 +71,7 @@ def run(cfg: DictConfig) -> dict:
     from giga.callbacks.journal import JournalCallback
     from giga.callbacks.progress import ProgressCallback
     from giga.callbacks.resources import ResourceCallback
-    from giga.checkpoint import CHECKPOINT
+    from giga.checkpoint import CHECKPOINT, remove_checkpoint
     from giga.eval.run_folder import claim_run_dir
     from giga.outputs import max_lost_fraction
     from giga.pipeline import Pipeline
@@ -120,7 +120,7 @@ def run(cfg: DictConfig) -> dict:
         if hasattr(dataset, "close"):
             dataset.close()
         if (result is not None and result.completed) or not (run_dir / CHECKPOINT).is_file():
-            (run_dir / CHECKPOINT).unlink(missing_ok=True)  # nothing left to resume
+            remove_checkpoint(run_dir / CHECKPOINT)  # nothing left to resume
             shutil.rmtree(run_dir / SPILL_DIR, ignore_errors=True)
         if claim is not None and result is None:  # a run that never started leaves the metrics as they were
             claim.abandon()

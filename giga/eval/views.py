@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from giga.keyframe_store import OnDemand
+from giga.keyframe_store import KeyframeStore, OnDemand
 from giga.types import Camera, Frame
 
 NO_MAP = "no map in this run (map=none or renderer=none)"
@@ -69,10 +69,11 @@ def _mean(values) -> float | None:
     return float(np.mean(values)) if len(values) else None
 
 
-def evaluate_views(map_, renderer, keyframes, keyframe_poses, heldout=(), render_width: int = 480,
+def evaluate_views(map_, renderer, keyframes: KeyframeStore, heldout=(), render_width: int = 480,
                    use_lpips: bool = True, save_dir: Path | None = None, max_saved: int = 8) -> dict:
-    """Mean PSNR/SSIM/LPIPS over keyframes (training views) and ``heldout`` (frame, pose) pairs
-    (novel views). Keys are None with ``image_metrics_note`` saying why when nothing can be rendered."""
+    """Mean PSNR/SSIM/LPIPS over keyframes (training views, at their current poses) and ``heldout``
+    (frame, pose) pairs (novel views). Keys are None with ``image_metrics_note`` saying why when
+    nothing can be rendered."""
     empty = {k: None for k in ("psnr", "ssim", "lpips", "psnr_novel", "ssim_novel", "lpips_novel")}
     if map_ is None or renderer is None or not keyframes:
         return {**empty, "image_metrics_note": NO_MAP}
@@ -81,9 +82,7 @@ def evaluate_views(map_, renderer, keyframes, keyframe_poses, heldout=(), render
     from giga.eval.image_metrics import lpips_or_reason
 
     lpips_fn, lpips_reason = lpips_or_reason() if use_lpips else (None, "disabled (eval.lpips=false)")
-    if len(keyframes) != len(keyframe_poses):
-        raise ValueError(f"{len(keyframes)} keyframes but {len(keyframe_poses)} poses")
-    train = OnDemand(len(keyframes), lambda i: (keyframes[i].frame, keyframe_poses[i]))  # rebuilt one at a time
+    train = OnDemand(len(keyframes), lambda i: (keyframes[i].frame, keyframes.pose(i)))  # rebuilt one at a time
     with torch.no_grad():
         t = _score(train, map_, renderer, render_width, lpips_fn, save_dir, "train", max_saved)
         n = _score(heldout, map_, renderer, render_width, lpips_fn, save_dir, "novel", max_saved)

@@ -2,6 +2,7 @@
 
 A query touches only the postings of its own words, so its cost grows with the number of
 keyframes sharing words with it rather than with the database size times the vector length.
+Checkpoints do not save it: it is rebuilt from the entries' vectors.
 """
 
 from __future__ import annotations
@@ -10,11 +11,10 @@ from array import array
 
 import numpy as np
 
-from giga.checkpoint import Stateful
 from giga.loop.vocabulary import BowVector
 
 
-class InvertedIndex(Stateful):
+class InvertedIndex:
     def __init__(self, n_words: int):
         self._ids = [array("i") for _ in range(n_words)]
         self._weights = [array("d") for _ in range(n_words)]
@@ -28,21 +28,6 @@ class InvertedIndex(Stateful):
             self._weights[w].append(x)
         self.size += 1
         return entry
-
-    def state_dict(self) -> dict:
-        """The postings as three flat arrays (one entry per word would be thousands of tiny ones)."""
-        counts = np.array([len(ids) for ids in self._ids], np.int64)
-        ids = np.concatenate([np.frombuffer(a, np.int32) for a in self._ids]) if self.size else np.zeros(0, np.int32)
-        weights = (np.concatenate([np.frombuffer(a, np.float64) for a in self._weights]) if self.size
-                   else np.zeros(0, np.float64))
-        return {"size": self.size, "counts": counts, "ids": ids, "weights": weights}
-
-    def load_state_dict(self, state: dict) -> None:
-        bounds = np.concatenate([[0], np.cumsum(state["counts"])])
-        ids, weights = state["ids"].astype(np.int32), state["weights"].astype(np.float64)
-        self._ids = [array("i", ids[a:b].tobytes()) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
-        self._weights = [array("d", weights[a:b].tobytes()) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
-        self.size = int(state["size"])
 
     def scores(self, bow: BowVector) -> np.ndarray:
         """[size] L1 score of ``bow`` against every entry (0 where no word is shared)."""

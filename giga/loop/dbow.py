@@ -50,8 +50,10 @@ def _check(ok: bool, key: str, message: str) -> None:
 
 
 class DBoWLoopDetector(LoopDetector, Stateful):
-    STATE = ("_entries", "index", "_streaks", "_accepted", "loop_matches", "rejected")
-    TRANSIENT = ("_worker",)  # its uncollected results are saved (state_dict)
+    STATE = ("_entries", "_streaks", "_accepted", "loop_matches", "rejected")
+    APPENDED = ("_entries", "rejected")
+    TRANSIENT = ("_worker", "index")  # its uncollected results are saved (state_dict); the index is the entries'
+
 
     def __init__(self, vocabulary: str | None = None, vocabulary_k: int = 10, vocabulary_depth: int = 4,
                  n_features: int = 500, image_scale: float = 0.5, min_width: int = 480, n_levels: int = 3,
@@ -119,6 +121,9 @@ class DBoWLoopDetector(LoopDetector, Stateful):
 
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
+        self.index = InvertedIndex(self.vocabulary.n_words)
+        for entry in self._entries:
+            self.index.add(entry.bow)
         if state["ready"]:
             if self._worker is None:
                 raise CheckpointError("the checkpoint holds loops found in the background, but loop.asynchronous "

@@ -40,7 +40,7 @@ class AnchorPages(Stateful):
     """Pages of anchors in a folder: a temporary one (removed by ``close``) or the run's (``use_folder``)."""
 
     STATE = ("_pages", "_written")
-    TRANSIENT = ("_folder", "_temporary", "_checkpointed", "_released", "_released_before", "_boxes")
+    TRANSIENT = ("_folder", "_temporary", "_checkpointed", "_released", "_released_before", "_box", "_boxes")
 
     def __init__(self):
         self._pages: dict[int, Page] = {}
@@ -52,7 +52,10 @@ class AnchorPages(Stateful):
         self._checkpointed: set[str] = set()
         self._released: list[str] = []
         self._released_before: list[str] = []
-        self._boxes: tuple[list[int], np.ndarray, np.ndarray] | None = None  # keys, low, high [p, 3]: for ``near``
+        # For ``near``: each page's bounding box [2, 3] (its points move only with a loop correction),
+        # and all of them stacked (keys, low, high [p, 3]), remade when a page comes or goes.
+        self._box: dict[int, np.ndarray] = {}
+        self._boxes: tuple[list[int], np.ndarray, np.ndarray] | None = None
 
     def use_folder(self, folder: str | Path) -> None:
         """Write the pages into ``folder`` (the run's spill folder, kept with its checkpoint), not a
@@ -84,6 +87,7 @@ class AnchorPages(Stateful):
         with replacing(self._folder / page.file) as tmp:
             torch.save({k: v.detach().cpu() for k, v in content.items()}, tmp)
         self._pages[key] = page
+        self._box.pop(key, None)
         self._boxes = None
 
     def follow(self, ids: np.ndarray, corrections: np.ndarray) -> None:
@@ -91,12 +95,13 @@ class AnchorPages(Stateful):
         [u, 4, 4] (T_new T_old^-1)."""
         order = np.argsort(ids)
         ids = np.asarray(ids)[order]
-        for page in self._pages.values():
+        for key, page in self._pages.items():
             at = np.minimum(np.searchsorted(ids, page.keyframe_ids), len(ids) - 1)
             moved = ids[at] == page.keyframe_ids
             if moved.any():
                 T = corrections[order[at[moved]]]
                 page.points[moved] = np.einsum("bij,bj->bi", T[:, :3, :3], page.points[moved]) + T[:, :3, 3]
+                self._box.pop(key, None)
                 self._boxes = None
 
     def near(self, centres: np.ndarray, radius: float) -> list[int]:
@@ -108,13 +113,19 @@ class AnchorPages(Stateful):
             return []
         if self._boxes is None:
             keys = list(self._pages)
-            self._boxes = (keys, np.stack([self._pages[k].points.min(axis=0) for k in keys]),
-                           np.stack([self._pages[k].points.max(axis=0) for k in keys]))
+            boxes = np.stack([self._box_of(k) for k in keys])
+            self._boxes = (keys, boxes[:, 0], boxes[:, 1])
         keys, low, high = self._boxes
         gap = np.maximum(np.maximum(low[:, None] - c[None], c[None] - high[:, None]), 0.0)  # [p, m, 3]
         reach = ((gap ** 2).sum(axis=2) <= radius * radius).any(axis=1)
         return [key for key, hit in zip(keys, reach.tolist(), strict=True) if hit and
                 (((self._pages[key].points[:, None, :] - c[None]) ** 2).sum(axis=2) <= radius * radius).any()]
+
+    def _box_of(self, key: int) -> np.ndarray:
+        if key not in self._box:
+            points = self._pages[key].points
+            self._box[key] = np.stack([points.min(axis=0), points.max(axis=0)])
+        return self._box[key]
 
     def read(self, key: int, remove: bool = True) -> dict[str, torch.Tensor]:
         """The content of page ``key``; with ``remove`` the page is gone from disk and from the list."""
@@ -122,6 +133,7 @@ class AnchorPages(Stateful):
         content = torch.load(path, weights_only=True)
         if remove:
             del self._pages[key]
+            self._box.pop(key, None)
             self._boxes = None
             if path.name in self._checkpointed:
                 self._released.append(path.name)
@@ -164,7 +176,7 @@ class AnchorPages(Stateful):
 
     def load_state_dict(self, state: dict) -> None:
         self.close()
-        self._pages, self._boxes = {}, None
+        self._pages, self._box, self._boxes = {}, {}, None
         for key, value in state["pages"].items():
             if isinstance(value, Page):  # a file in the run's folder
                 if self._temporary or not (self._folder / value.file).is_file():
