@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -90,6 +90,24 @@ class DepthPrediction:
         return np.isfinite(self.depth) & (self.depth > 0)
 
 
+class RenderAt(Protocol):
+    """The map rendered from ``pose`` [4, 4] world_T_cam with ``intrinsics``."""
+
+    def __call__(self, pose: np.ndarray, intrinsics: Intrinsics) -> RenderOutput: ...
+
+
+class GaussiansAt(Protocol):
+    """The map's Gaussians seen from ``pose`` with ``intrinsics``, detached from its parameters."""
+
+    def __call__(self, pose: np.ndarray, intrinsics: Intrinsics) -> Gaussians: ...
+
+
+class Rasterize(Protocol):
+    """The run's renderer: ``gaussians`` drawn from ``camera``, differentiable."""
+
+    def __call__(self, gaussians: Gaussians, camera: Camera) -> RenderOutput: ...
+
+
 @dataclass(frozen=True)
 class TrackingContext:
     """What the orchestrator tells a tracker about the past, in the current (corrected) frame.
@@ -101,12 +119,11 @@ class TrackingContext:
     previous_pose: np.ndarray | None = None  # [4, 4] world_T_cam of the previous frame
     keyframe_pose: np.ndarray | None = None  # [4, 4] world_T_cam of the last keyframe
     keyframe_index: int | None = None  # frame index of the last keyframe
-    render: Any = None  # callable(pose, intrinsics) -> RenderOutput, when a map exists
+    render: RenderAt | None = None  # the map rendered from a pose, when a map exists
     # For trackers that differentiate through the renderer (photometric): the map's Gaussians seen
-    # from a pose, detached (callable(pose, intrinsics) -> Gaussians), and the renderer itself as a
-    # function (callable(Gaussians, Camera) -> RenderOutput). Both None without map and renderer.
-    gaussians: Any = None
-    rasterize: Any = None
+    # from a pose, detached, and the renderer itself. Both None without map and renderer.
+    gaussians: GaussiansAt | None = None
+    rasterize: Rasterize | None = None
 
 
 @dataclass(frozen=True)
