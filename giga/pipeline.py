@@ -180,6 +180,7 @@ class Pipeline:
         self._mapper = None if components.map is None else MapWorker(components.map, components.renderer,
                                                                      map_asynchronous, map_max_behind)
         self._corrections: list[PoseUpdates] = []  # the backend's, not yet sent to the map
+        self._dataset: Stateful | None = None  # the frames' source, saved with the checkpoints (run)
 
     def _can_checkpoint(self) -> bool:
         for group, component in self.c.items():
@@ -193,12 +194,15 @@ class Pipeline:
     _STATELESS = ("depth", "renderer")  # by contract they keep nothing between calls
     _RESULT_STATE = ("loops", "heldout", "stage_s")  # as they are; frames, figures and time below
 
-    def run(self, frames, keyframes: KeyframeStore | None = None, resume: dict | None = None) -> RunResult:
+    def run(self, frames, keyframes: KeyframeStore | None = None, resume: dict | None = None,
+            dataset: Stateful | None = None) -> RunResult:
         """Process every frame of ``frames`` (any iterable of ``Frame``), keeping the keyframes in
         ``keyframes`` (a store that re-reads old keyframes from the dataset; default: all in memory).
         With ``resume`` (a loaded checkpoint), the run goes on from it: ``frames`` then start at the
-        checkpoint's ``next_index``."""
+        checkpoint's ``next_index``. ``dataset``, the frames' source, is saved with the checkpoints
+        (what it skipped so far)."""
         result = RunResult(keyframes=keyframes if keyframes is not None else KeyframeStore())
+        self._dataset = dataset
         self._non_keyframes = 0
         if resume is not None:
             self._restore(resume, result)
@@ -460,6 +464,7 @@ class Pipeline:
             "keyframes": result.keyframes.state_dict(),
             "components": {group: c.state_dict() for group, c in self.c.items() if isinstance(c, Stateful)},
             "global_rng": _global_rng_state(),
+            "dataset": None if self._dataset is None else self._dataset.state_dict(),
         }
 
     def _save_checkpoint(self, result: RunResult, next_index: int) -> None:
@@ -492,6 +497,8 @@ class Pipeline:
         result.wall_s = state["result"]["wall_s"]
         self._non_keyframes, self.rng = state["pipeline"]["non_keyframes"], state["pipeline"]["rng"]
         _set_global_rng_state(state["global_rng"])
+        if self._dataset is not None and state["dataset"] is not None:
+            self._dataset.load_state_dict(state["dataset"])
         if self.c.map is not None and self.c.renderer is not None:
             # A map is handed the renderer by optimize, and its next insert needs it (before the
             # map's thread starts).

@@ -186,6 +186,20 @@ def test_a_resumed_run_equals_the_run_never_stopped(street, tmp_path):
         torch.testing.assert_close(resumed_params[name], value, rtol=0, atol=0, msg=name)
 
 
+def test_what_the_dataset_skipped_before_a_checkpoint_is_resumed_with_it(tmp_path):
+    from giga.tracking.ground_truth import GroundTruthTracker
+
+    plan = CheckpointPlan(tmp_path / "checkpoint.pt", every_keyframes=2)
+    first = SyntheticStreet(n_frames=20, width=160, height=48)
+    first.skipped_frames.append("frame_0003.png")  # as an unreadable file leaves it
+    Pipeline(Components(tracker=GroundTruthTracker()), checkpoint=plan).run(first, dataset=first)
+    state = load_checkpoint(plan.path)
+    again = SyntheticStreet(n_frames=20, width=160, height=48)
+    Pipeline(Components(tracker=GroundTruthTracker()), checkpoint=plan).run(
+        again.frames(state["next_index"]), resume=state, dataset=again)
+    assert again.skipped_frames == ["frame_0003.png"]
+
+
 def _same(a, b) -> bool:
     if type(a) is not type(b):
         return False

@@ -108,7 +108,7 @@ def run(cfg: DictConfig) -> dict:
         for f in fallbacks:
             log.warning("FALLBACK %s=%s -> %s=%s: %s", f.group, f.requested, f.group, f.used, f.reason)
         frames = dataset if resume is None else dataset.frames(resume["next_index"])
-        result = pipeline.run(frames, keyframes, resume=resume)
+        result = pipeline.run(frames, keyframes, resume=resume, dataset=dataset)
         with _outputs_first():
             metrics = _write_outputs(run_dir, result, dataset, components, fallbacks, cfg)
         for cb in pipeline.callbacks:  # those still on: one that failed during the run was switched off

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from giga.checkpoint import Stateful
 from giga.errors import DatasetError
 from giga.types import Frame, Intrinsics
 
@@ -114,7 +115,7 @@ def read_depth(path: str, scale: float) -> np.ndarray | None:
     return depth
 
 
-class SequenceDataset:
+class SequenceDataset(Stateful):
     """A sequence of frames selected by ``start``, ``end`` (exclusive) and ``stride``.
 
     Subclasses implement ``_index()`` and may override ``_load_image`` (synthetic or video data).
@@ -122,6 +123,7 @@ class SequenceDataset:
 
     #: Short name used in logs and metrics.
     name = "sequence"
+    STATE = ("skipped_frames",)
 
     def __init__(self, start: int = 0, end: int | None = None, stride: int = 1):
         if stride < 1:
@@ -135,7 +137,7 @@ class SequenceDataset:
         if start >= n:
             raise DatasetError(f"data.start ({start}) is past the end of the sequence ({n} frames)")
         self._selection = np.arange(start, min(n, end) if end is not None else n, stride)
-        self.skipped_frames: list[str] = []
+        self.skipped_frames: list[str] = []  # saved in a run's checkpoints: a resumed run reads on from its place
 
     def _index(self) -> SequenceIndex:
         raise NotImplementedError
