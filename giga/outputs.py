@@ -48,6 +48,8 @@ def write_run(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dic
         start = time.perf_counter()
         metrics.update(_image_metrics(result, components, cfg, run_dir / "renders"))
         metrics["stage_s"]["image_evaluation"] = round(time.perf_counter() - start, 3)
+    else:
+        metrics.update({"psnr": None, "ssim": None, "lpips": None, "image_metrics_note": "eval.image_metrics=false"})
     if result.loops:
         _loop_pictures(run_dir / "loops", result, components)
     if components.map is not None and cfg.output.save_map and n:
@@ -82,8 +84,8 @@ def _run_metrics(result, dataset, components, fallbacks, max_lost: float) -> dic
     }
     if dataset.skipped_frames:
         metrics["skipped_files"] = dataset.skipped_frames
-    if result.map_stats:
-        metrics.update({k: v for k, v in result.map_stats[-1].items() if k != "keyframe"})
+    if result.map_stats:  # the map's own figures (its last step's loss and PSNR), apart from the evaluation's
+        metrics["map"] = {k: v for k, v in result.map_stats[-1].items() if k != "keyframe"}
     return metrics
 
 

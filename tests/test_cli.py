@@ -72,7 +72,7 @@ def test_a_fallback_keeps_the_overrides_it_has(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     metrics = read_metrics(tmp_path / "run")
     assert metrics["fallbacks"]["map"]["used"] == "hash_lod_cpu" and "map.cpu_fallback=null" in proc.stdout
-    assert metrics["iterations"] == 1 and metrics["refine_iterations"] == 2  # the final refinement ran too
+    assert metrics["map"]["iterations"] == 1 and metrics["map"]["refine_iterations"] == 2  # the refinement ran too
     assert metrics["fallbacks"]["renderer"]["used"] == "cpu"
 
 

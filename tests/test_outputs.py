@@ -137,3 +137,14 @@ def test_degenerate_ground_truth_is_a_note_not_an_error(tmp_path, street, cfg):
     assert metrics["status"] == "completed" and metrics["ate_rmse_m"] is None
     assert "cannot align" in metrics["eval_note"]
     assert (tmp_path / "trajectory.png").is_file()
+
+
+def test_the_maps_own_figures_are_apart_from_the_evaluation(tmp_path, street, cfg):
+    """A map's last training step reports a PSNR on its window; with the image evaluation off that
+    must not read as the run's PSNR."""
+    components = Components(tracker=FaultyTracker())
+    result = Pipeline(components).run(street)
+    result.map_stats.append({"keyframe": 3, "psnr": 31.5, "loss": 0.02, "n_anchors": 900})
+    metrics = write_run(tmp_path, result, street, components, [], cfg)
+    assert metrics["psnr"] is None and metrics["image_metrics_note"] == "eval.image_metrics=false"
+    assert metrics["map"] == {"psnr": 31.5, "loss": 0.02, "n_anchors": 900}
