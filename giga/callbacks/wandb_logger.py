@@ -1,20 +1,26 @@
 """``logger=wandb``: Weights & Biases logging, offline unless the user asks for online.
 
-Offline runs land in ``<run dir>/wandb`` and can be uploaded later with ``wandb sync``.
+Offline runs land in ``<run dir>/wandb`` and can be uploaded later with ``wandb sync``. A run is
+named after its folder and carries the run's resolved config; its wandb id is kept in the folder
+(``wandb_id.txt``), so that ``giga resume=RUN_DIR`` goes on logging into the same wandb run.
 """
 
 from __future__ import annotations
 
+import secrets
+from pathlib import Path
 from typing import Any
 
 from giga.callbacks.base import Callback
 from giga.errors import ComponentUnavailable, ConfigError
 
+ID_FILE = "wandb_id.txt"  # in the run folder
+
 
 class WandbLogger(Callback):
     def __init__(self, project: str = "giga", mode: str = "offline", entity: str | None = None,
                  tags: list[str] | tuple = (), log_every: int = 10, dir: str | None = None,
-                 config: dict[str, Any] | None = None):
+                 run_config: dict[str, Any] | None = None):
         if mode not in ("offline", "online", "disabled"):
             raise ConfigError(f"logger.mode must be offline, online or disabled, got {mode!r}")
         try:
@@ -22,12 +28,25 @@ class WandbLogger(Callback):
         except ImportError as exc:
             raise ComponentUnavailable("logger=wandb needs the wandb package: pip install 'giga-slam[wandb]'") from exc
         self._wandb = wandb
-        self.settings = dict(project=project, mode=mode, entity=entity, tags=list(tags), dir=dir, config=config)
+        self.settings = dict(project=project, mode=mode, entity=entity, tags=list(tags), dir=dir, config=run_config,
+                             name=Path(dir).name if dir else None)
         self.log_every = max(1, int(log_every))
         self.run = None
 
     def on_run_start(self, result) -> None:
-        self.run = self._wandb.init(**self.settings, reinit="finish_previous")
+        self.run = self._wandb.init(**self.settings, **self._identity(), reinit="finish_previous")
+
+    def _identity(self) -> dict:
+        """The wandb run this giga run logs into: the one its folder names, else a new one."""
+        if not self.settings["dir"]:
+            return {}
+        path = Path(self.settings["dir"]) / ID_FILE
+        if path.is_file():
+            return {"id": path.read_text().strip(), "resume": "allow"}
+        run_id = secrets.token_hex(4)  # wandb's id alphabet, any 8 of it
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(run_id + "\n")
+        return {"id": run_id}
 
     def on_frame(self, result, record) -> None:
         n = len(result.frames)

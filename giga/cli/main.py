@@ -98,7 +98,8 @@ def run(cfg: DictConfig) -> dict:
                      JournalCallback(run_dir, getattr(dataset, "intrinsics", None)),
                      ResourceCallback(run_dir, cfg.output.get("resources_every", 100))]
         if cfg.get("logger"):
-            callbacks.append(instantiate(cfg.logger, "logger", dir=str(run_dir)))
+            callbacks.append(instantiate(cfg.logger, "logger", dir=str(run_dir), run_config=_plain_config(cfg),
+                                         _recursive_=False, _convert_="all"))  # the config as data, not built
         pipeline = Pipeline(components, callbacks, cfg.mapping.window_recent, cfg.mapping.window_random, cfg.seed,
                             heldout_every=cfg.eval.heldout_every, checkpoint=plan,
                             map_asynchronous=map_asynchronous, map_max_behind=cfg.mapping.max_behind)
@@ -194,13 +195,20 @@ def _map_asynchronous(cfg: DictConfig) -> bool:
     return resolve_device(cfg.device).type == "cuda"
 
 
-def _config_text(cfg: DictConfig) -> str:
-    """The run's resolved config, less ``resume``: what a checkpoint must be continued with."""
+def _plain_config(cfg: DictConfig) -> dict:
+    """The run's resolved config as plain containers, less ``resume`` (not a setting of the run)."""
     from omegaconf import OmegaConf
 
     plain = OmegaConf.to_container(cfg, resolve=True)
     plain.pop("resume", None)
-    return OmegaConf.to_yaml(OmegaConf.create(plain))
+    return plain
+
+
+def _config_text(cfg: DictConfig) -> str:
+    """The run's resolved config: what a checkpoint must be continued with."""
+    from omegaconf import OmegaConf
+
+    return OmegaConf.to_yaml(OmegaConf.create(_plain_config(cfg)))
 
 
 def _resume_state(cfg: DictConfig, run_dir: Path, plan) -> dict | None:
