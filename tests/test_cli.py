@@ -169,3 +169,14 @@ def test_wandb_logger_is_offline_by_default(tmp_path):
     offline = list((tmp_path / "run" / "wandb").glob("offline-run-*"))
     assert len(offline) == 1, "wandb must write an offline run inside the run folder"
     assert any(offline[0].rglob("*.wandb"))
+
+
+@pytest.mark.slow
+def test_the_jobs_of_a_sweep_are_one_wandb_group(tmp_path):
+    env = {"WANDB_MODE": None, "WANDB_API_KEY": None, "WANDB_SILENT": "true"}
+    proc = run_cli("giga", "-m", "logger=wandb", *SMALL, *ORACLE, *NO_MAP, "data.n_frames=8", "seed=0,1",
+                   f"hydra.sweep.dir={tmp_path}/sweep-7", cwd=tmp_path, env=env)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    for job in ("0", "1"):
+        (log,) = (tmp_path / "sweep-7" / job / "wandb").glob("offline-run-*/run-*.wandb")
+        assert b"\x07sweep-7" in log.read_bytes()  # a field that is exactly the group (protobuf: length, then bytes)

@@ -29,7 +29,7 @@ def test_a_resumed_run_logs_into_the_same_wandb_run(tmp_path, offline):
     again.on_run_start(RunResult())
     assert again.run.id == run_id
     again.close()
-    other = WandbLogger(dir=str(tmp_path / "another-run"))
+    other = WandbLogger(dir=str(tmp_path / "another-run"), group="ablation_lod")
     other.on_run_start(RunResult())
-    assert other.run.id != run_id
+    assert other.run.id != run_id and other.run.group == "ablation_lod"
     other.close()

@@ -5,3 +5,4 @@ mode: offline
 entity: null
 tags: []
 log_every: 10
+group: null     # the wandb group; null: a sweep's jobs are grouped by the sweep folder's name

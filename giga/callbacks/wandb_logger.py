@@ -1,7 +1,8 @@
 """``logger=wandb``: Weights & Biases logging, offline unless the user asks for online.
 
 Offline runs land in ``<run dir>/wandb`` and can be uploaded later with ``wandb sync``. A run is
-named after its folder and carries the run's resolved config; its wandb id is kept in the folder
+named after its folder and carries the run's resolved config, and the jobs of a sweep (``-m``) are
+one group, named after the sweep's folder, unless ``logger.group`` names another; its wandb id is kept in the folder
 (``wandb_id.txt``), so that ``giga resume=RUN_DIR`` goes on logging into the same wandb run.
 """
 
@@ -19,7 +20,7 @@ ID_FILE = "wandb_id.txt"  # in the run folder
 
 class WandbLogger(Callback):
     def __init__(self, project: str = "giga", mode: str = "offline", entity: str | None = None,
-                 tags: list[str] | tuple = (), log_every: int = 10, dir: str | None = None,
+                 tags: list[str] | tuple = (), log_every: int = 10, group: str | None = None, dir: str | None = None,
                  run_config: dict[str, Any] | None = None):
         if mode not in ("offline", "online", "disabled"):
             raise ConfigError(f"logger.mode must be offline, online or disabled, got {mode!r}")
@@ -28,8 +29,8 @@ class WandbLogger(Callback):
         except ImportError as exc:
             raise ComponentUnavailable("logger=wandb needs the wandb package: pip install 'giga-slam[wandb]'") from exc
         self._wandb = wandb
-        self.settings = dict(project=project, mode=mode, entity=entity, tags=list(tags), dir=dir, config=run_config,
-                             name=Path(dir).name if dir else None)
+        self.settings = dict(project=project, mode=mode, entity=entity, tags=list(tags), group=group, dir=dir,
+                             config=run_config, name=Path(dir).name if dir else None)
         self.log_every = max(1, int(log_every))
         self.run = None
 

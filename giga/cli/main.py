@@ -98,8 +98,10 @@ def run(cfg: DictConfig) -> dict:
                      JournalCallback(run_dir, getattr(dataset, "intrinsics", None)),
                      ResourceCallback(run_dir, cfg.output.get("resources_every", 100))]
         if cfg.get("logger"):
+            sweep = {"group": Path(hydra_cfg.sweep.dir).name} if hydra_cfg.mode == RunMode.MULTIRUN else {}
             callbacks.append(instantiate(cfg.logger, "logger", dir=str(run_dir), run_config=_plain_config(cfg),
-                                         _recursive_=False, _convert_="all"))  # the config as data, not built
+                                         _recursive_=False, _convert_="all",  # the config as data, not built
+                                         **({} if cfg.logger.get("group") else sweep)))
         pipeline = Pipeline(components, callbacks, cfg.mapping.window_recent, cfg.mapping.window_random, cfg.seed,
                             heldout_every=cfg.eval.heldout_every, checkpoint=plan,
                             map_asynchronous=map_asynchronous, map_max_behind=cfg.mapping.max_behind)
