@@ -169,6 +169,7 @@ def test_wandb_logger_is_offline_by_default(tmp_path):
     offline = list((tmp_path / "run" / "wandb").glob("offline-run-*"))
     assert len(offline) == 1, "wandb must write an offline run inside the run folder"
     assert any(offline[0].rglob("*.wandb"))
+    assert list(offline[0].glob("files/media/images/trajectory_*.png"))  # the run's picture, logged at its end
 
 
 @pytest.mark.slow

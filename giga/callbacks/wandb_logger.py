@@ -1,9 +1,11 @@
 """``logger=wandb``: Weights & Biases logging, offline unless the user asks for online.
 
 Offline runs land in ``<run dir>/wandb`` and can be uploaded later with ``wandb sync``. A run is
-named after its folder and carries the run's resolved config, and the jobs of a sweep (``-m``) are
-one group, named after the sweep's folder, unless ``logger.group`` names another; its wandb id is kept in the folder
-(``wandb_id.txt``), so that ``giga resume=RUN_DIR`` goes on logging into the same wandb run.
+named after its folder and carries the run's resolved config. It logs the tracker's figures every
+``log_every`` frames and the map's at every keyframe; at the end, the run's figures as its summary
+and the trajectory and the evaluation's renders as images. The jobs of a sweep (``-m``) are one
+group, named after the sweep's folder (``logger.group`` names another). The wandb id is kept in the
+run folder (``wandb_id.txt``), so that ``giga resume=RUN_DIR`` goes on logging into the same run.
 """
 
 from __future__ import annotations
@@ -51,17 +53,28 @@ class WandbLogger(Callback):
 
     def on_frame(self, result, record) -> None:
         n = len(result.frames)
-        if n % self.log_every:
+        if n % self.log_every and not record.is_keyframe:
             return
         row = {"frames": n, "keyframes": len(result.keyframes), "loops": len(result.loops)}
         row.update({k: v for k, v in record.diagnostics.items() if isinstance(v, (int, float))})
-        if result.map_stats:
+        if record.is_keyframe and result.map_stats:  # the map's step for this keyframe
             row.update({f"map/{k}": v for k, v in result.map_stats[-1].items() if isinstance(v, (int, float))})
         self.run.log(row, step=n)
 
     def on_metrics(self, metrics: dict) -> None:
-        if self.run is not None:
-            self.run.summary.update({k: v for k, v in metrics.items() if isinstance(v, (int, float, str))})
+        """The run's figures as the wandb run's summary, and its pictures (the trajectory, the
+        evaluation's renders beside their frames) as images."""
+        if self.run is None:
+            return
+        self.run.summary.update({k: v for k, v in metrics.items() if isinstance(v, (int, float, str))})
+        folder = Path(self.settings["dir"]) if self.settings["dir"] else None
+        if folder is None:
+            return
+        pictures = {"trajectory": [folder / "trajectory.png"], "renders": sorted((folder / "renders").glob("*.png"))}
+        images = {key: [self._wandb.Image(str(p), caption=p.stem) for p in paths if p.is_file()]
+                  for key, paths in pictures.items()}
+        if any(images.values()):
+            self.run.log({key: value for key, value in images.items() if value})
 
     def close(self) -> None:
         if self.run is not None:
