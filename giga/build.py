@@ -16,6 +16,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
+from giga.config_types import check_setting_types
 from giga.errors import ComponentUnavailable, ConfigError
 from giga.interfaces import INTERFACES
 from giga.pipeline import Components
@@ -53,6 +54,11 @@ def check_config(cfg: DictConfig) -> None:
             continue
         if node is None or "_target_" not in node:
             raise ConfigError(f"config group {group!r} has no _target_: choose an option, e.g. {group}=none")
+    from giga.eval.trajectory import ALIGNMENTS
+
+    alignment = cfg.get("eval", {}).get("alignment")
+    if alignment not in ALIGNMENTS:  # checked now: the evaluation comes after the whole run
+        raise ConfigError(f"eval.alignment must be one of {', '.join(ALIGNMENTS)}, got {alignment!r}")
 
 
 def _is_none(node) -> bool:
@@ -66,6 +72,7 @@ def instantiate(node: DictConfig, key: str, **kwargs):
 
     from giga.errors import GigaError
 
+    check_setting_types(node, key)
     try:
         return hydra_instantiate(node, **kwargs)
     except InstantiationException as exc:

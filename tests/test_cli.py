@@ -96,6 +96,10 @@ def test_unknown_option_lists_the_valid_ones(tmp_path):
         (["eval.max_lost_fraction=2"], "eval.max_lost_fraction"),
         (["mapping.asynchronous=sometimes"], "mapping.asynchronous must be auto, true or false"),
         (["mapping.max_behind=0"], "mapping.max_behind must be an integer >= 1"),
+        (["eval.alignment=sim4"], "eval.alignment must be one of sim3, se3, none, got 'sim4'"),
+        (["map.iterations=abc"], "map.iterations must be an integer, got 'abc'"),
+        (["tracker/features=sift", "tracker.features.max_keypoints=many"], "tracker.features.max_keypoints must be"),
+        (["loop.asynchronous=3"], "loop.asynchronous must be true or false, got 3"),
     ],
 )
 def test_config_errors_are_one_clear_line(tmp_path, args, needle):
