@@ -55,3 +55,29 @@ hydra:
   job:
     name: giga     # the log file is <run dir>/giga.log
     chdir: false
+  help:
+    app_name: giga
+    template: |-
+      giga: large-scale monocular SLAM with hierarchical Gaussian splats (GigaSLAM, ICCV 2025).
+
+      With no arguments giga runs the whole pipeline on the embedded synthetic street and writes
+      trajectories, metrics.json and the map to a new folder under outputs/.
+
+      Usage: giga [group=option ...] [key=value ...]      one run
+             giga -m key=a,b ...                          a sweep (one job per value)
+             giga resume=RUN_DIR                          continue a stopped run
+
+      == Choose a component or dataset (group=option) ==
+
+      $APP_CONFIG_GROUPS
+
+      == Examples ==
+
+        giga data=kitti data.root=/data/kitti data.sequence=07         KITTI odometry 07
+        giga data=kitti data.root=/data/kitti depth=none map=none      tracking only, no depth model
+        giga tracker/features=sift map.iterations=5                    another front end, fewer map steps
+        giga +experiment=ablation_lod -m                               the paper's LoD ablation as a sweep
+        giga logger=wandb                                              log to Weights & Biases (offline)
+
+      Every key and its default: giga --cfg job (add group choices to see theirs).
+      Related tools: giga-eval RUN_DIR, giga-render RUN_DIR, giga-plugins, giga-vocab.

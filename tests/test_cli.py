@@ -185,3 +185,11 @@ def test_the_jobs_of_a_sweep_are_one_wandb_group(tmp_path):
     for job in ("0", "1"):
         (log,) = (tmp_path / "sweep-7" / job / "wandb").glob("offline-run-*/run-*.wandb")
         assert b"\x07sweep-7" in log.read_bytes()  # a field that is exactly the group (protobuf: length, then bytes)
+
+
+def test_help_says_what_giga_is_how_to_choose_components_and_gives_examples(tmp_path):
+    proc = run_cli("giga", "--help", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("giga: large-scale monocular SLAM")
+    assert "tracker: dfvo, gt, photometric" in proc.stdout and "== Examples ==" in proc.stdout
+    assert "_target_" not in proc.stdout  # not the config dump: giga --cfg job shows that
