@@ -172,7 +172,7 @@ class _Ledger:
     def add(self, where: str, items: list) -> list[str]:
         """The part files of ``items`` once this checkpoint is written."""
         saved, parts = self._before.get(where, (0, []))
-        if saved > len(items):  # not the list that was saved (a resumed run's first checkpoint)
+        if saved > len(items):  # a list that shrank is not the one saved: saved whole again
             saved, parts = 0, []
         if saved < len(items):
             self.new[where] = items[saved:]

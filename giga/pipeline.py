@@ -451,15 +451,15 @@ class Pipeline:
     # -- checkpoints -----------------------------------------------------------------------------
     def state(self, result: RunResult, next_index: int) -> dict:
         """Everything needed to go on from frame ``next_index`` as if the run had not stopped."""
+        settled = _settled(result.frames)  # the lost frames after the last tracked one are re-placed later
         return {
             "next_index": next_index,
             "meta": dict(self.checkpoint.meta) if self.checkpoint is not None else {},
             "pipeline": {"non_keyframes": self._non_keyframes, "rng": self.rng},
             "result": {**{name: getattr(result, name) for name in self._RESULT_STATE},
                        "map_stats": Appended(result.map_stats),
-                       # the lost frames after the last tracked one are re-placed once tracking returns
-                       "frames": Appended(result.frames[:_settled(result.frames)]),
-                       "frames_to_settle": result.frames[_settled(result.frames):],
+                       "frames": Appended(result.frames[:settled]),
+                       "frames_to_settle": result.frames[settled:],
                        "wall_s": time.perf_counter() - self._started},
             "keyframes": result.keyframes.state_dict(),
             "components": {group: c.state_dict() for group, c in self.c.items() if isinstance(c, Stateful)},
