@@ -21,7 +21,7 @@ from giga.atomic import replacing
 from giga.errors import ConfigError
 from giga.eval.run_folder import METRICS, evaluate_run, write_json, write_trajectories
 from giga.eval.trajectory import empty_metrics
-from giga.eval.views import evaluate_views
+from giga.eval.views import evaluate_views, no_image_metrics
 from giga.geometry import project_to_se3
 from giga.resources import peak_rss_mb
 
@@ -49,7 +49,7 @@ def write_run(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dic
         metrics.update(_image_metrics(result, components, cfg, run_dir / "renders"))
         metrics["stage_s"]["image_evaluation"] = round(time.perf_counter() - start, 3)
     else:
-        metrics.update({"psnr": None, "ssim": None, "lpips": None, "image_metrics_note": "eval.image_metrics=false"})
+        metrics.update(no_image_metrics("eval.image_metrics=false"))
     if result.loops:
         _loop_pictures(run_dir / "loops", result, components)
     if components.map is not None and cfg.output.save_map and n:
@@ -165,7 +165,7 @@ def _image_metrics(result, components, cfg, renders_dir: Path) -> dict:
                               use_lpips=cfg.eval.lpips, save_dir=renders_dir)
     except Exception as exc:  # evaluation must not lose the trajectory
         _failed("the image evaluation")
-        return {"psnr": None, "ssim": None, "lpips": None, "image_metrics_note": f"failed: {exc}"}
+        return no_image_metrics(f"failed: {exc}")
 
 
 def _loop_pictures(folder: Path, result, components) -> None:

@@ -98,10 +98,11 @@ def run(cfg: DictConfig) -> dict:
                      JournalCallback(run_dir, getattr(dataset, "intrinsics", None)),
                      ResourceCallback(run_dir, cfg.output.get("resources_every", 100))]
         if cfg.get("logger"):
-            sweep = {"group": Path(hydra_cfg.sweep.dir).name} if hydra_cfg.mode == RunMode.MULTIRUN else {}
-            callbacks.append(instantiate(cfg.logger, "logger", dir=str(run_dir), run_config=_plain_config(cfg),
-                                         _recursive_=False, _convert_="all",  # the config as data, not built
-                                         **({} if cfg.logger.get("group") else sweep)))
+            given = {"dir": str(run_dir), "run_config": _plain_config(cfg)}
+            if hydra_cfg.mode == RunMode.MULTIRUN and not cfg.logger.get("group"):
+                given["group"] = Path(hydra_cfg.sweep.dir).name  # a sweep's jobs are one group
+            # _recursive_=False: the run's config is handed over as data, its _target_ nodes not built
+            callbacks.append(instantiate(cfg.logger, "logger", _recursive_=False, _convert_="all", **given))
         pipeline = Pipeline(components, callbacks, cfg.mapping.window_recent, cfg.mapping.window_random, cfg.seed,
                             heldout_every=cfg.eval.heldout_every, checkpoint=plan,
                             map_asynchronous=map_asynchronous, map_max_behind=cfg.mapping.max_behind)

@@ -69,14 +69,19 @@ def _mean(values) -> float | None:
     return float(np.mean(values)) if len(values) else None
 
 
+def no_image_metrics(why: str) -> dict:
+    """The image metric keys, all None, and why (``image_metrics_note``)."""
+    keys = ("psnr", "ssim", "lpips", "psnr_novel", "ssim_novel", "lpips_novel")
+    return {**dict.fromkeys(keys), "image_metrics_note": why}
+
+
 def evaluate_views(map_, renderer, keyframes: KeyframeStore, heldout=(), render_width: int = 480,
                    use_lpips: bool = True, save_dir: Path | None = None, max_saved: int = 8) -> dict:
     """Mean PSNR/SSIM/LPIPS over keyframes (training views, at their current poses) and ``heldout``
     (frame, pose) pairs (novel views). Keys are None with ``image_metrics_note`` saying why when
     nothing can be rendered."""
-    empty = {k: None for k in ("psnr", "ssim", "lpips", "psnr_novel", "ssim_novel", "lpips_novel")}
     if map_ is None or renderer is None or not keyframes:
-        return {**empty, "image_metrics_note": NO_MAP}
+        return no_image_metrics(NO_MAP)
     import torch
 
     from giga.eval.image_metrics import lpips_or_reason

@@ -54,7 +54,6 @@ class DBoWLoopDetector(LoopDetector, Stateful):
     APPENDED = ("_entries", "rejected")
     TRANSIENT = ("_worker", "index")  # its uncollected results are saved (state_dict); the index is the entries'
 
-
     def __init__(self, vocabulary: str | None = None, vocabulary_k: int = 10, vocabulary_depth: int = 4,
                  n_features: int = 500, image_scale: float = 0.5, min_width: int = 480, n_levels: int = 3,
                  top_k: int = 4, min_gap: int = 50, min_score: float = 0.034, min_relative_score: float = 0.8,

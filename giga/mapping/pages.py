@@ -87,8 +87,7 @@ class AnchorPages(Stateful):
         with replacing(self._folder / page.file) as tmp:
             torch.save({k: v.detach().cpu() for k, v in content.items()}, tmp)
         self._pages[key] = page
-        self._box.pop(key, None)
-        self._boxes = None
+        self._changed(key)
 
     def follow(self, ids: np.ndarray, corrections: np.ndarray) -> None:
         """Move the points of the anchors made by keyframes ``ids`` [u] by their ``corrections``
@@ -101,8 +100,7 @@ class AnchorPages(Stateful):
             if moved.any():
                 T = corrections[order[at[moved]]]
                 page.points[moved] = np.einsum("bij,bj->bi", T[:, :3, :3], page.points[moved]) + T[:, :3, 3]
-                self._box.pop(key, None)
-                self._boxes = None
+                self._changed(key)
 
     def near(self, centres: np.ndarray, radius: float) -> list[int]:
         """Pages with a point within ``radius`` of any of ``centres`` [m, 3]. The pages' bounding boxes
@@ -121,6 +119,11 @@ class AnchorPages(Stateful):
         return [key for key, hit in zip(keys, reach.tolist(), strict=True) if hit and
                 (((self._pages[key].points[:, None, :] - c[None]) ** 2).sum(axis=2) <= radius * radius).any()]
 
+    def _changed(self, key: int) -> None:
+        """Page ``key`` came, went or moved: its box and the stacked boxes are remade when next needed."""
+        self._box.pop(key, None)
+        self._boxes = None
+
     def _box_of(self, key: int) -> np.ndarray:
         if key not in self._box:
             points = self._pages[key].points
@@ -133,8 +136,7 @@ class AnchorPages(Stateful):
         content = torch.load(path, weights_only=True)
         if remove:
             del self._pages[key]
-            self._box.pop(key, None)
-            self._boxes = None
+            self._changed(key)
             if path.name in self._checkpointed:
                 self._released.append(path.name)
             else:
