@@ -35,6 +35,7 @@ memory:
 
 output:
   save_map: true     # map.ply when the map can be saved
+  keyframe_images: true  # keyframe_images/: keyframes whose frame came from no image file, for giga-export
   progress: auto     # auto | rich | log | none
   resources_every: 100  # a line of resources.jsonl (time, CPU, memory, map size) every this many frames
 

@@ -12,6 +12,17 @@ BIN = Path(sys.executable).parent
 SMALL = ["data.n_frames=30", "data.width=160", "data.height=48"]
 ORACLE = ["tracker=gt", "depth=gt"]  # for tests about the framework rather than the tracker
 NO_MAP = ["map=none", "renderer=none", "loop=none", "backend=none"]  # the same, without map and loop closure
+# The small run with a map that the tools which read run folders are tested on (the ``map_run`` fixture)
+MAP_RUN_FRAMES, MAP_RUN_WIDTH, MAP_RUN_HEIGHT = 8, 160, 48
+MAP_RUN = [*ORACLE, "map=gaussians", "renderer=cpu", "data.n_frames=30", f"data.end={MAP_RUN_FRAMES}",
+           f"data.width={MAP_RUN_WIDTH}", f"data.height={MAP_RUN_HEIGHT}", "tracker.max_interval=3", "eval.lpips=false"]
+
+
+def map_run_dataset():
+    """The frames ``MAP_RUN`` tracks."""
+    from giga.data.synthetic import SyntheticStreet
+
+    return SyntheticStreet(n_frames=30, width=MAP_RUN_WIDTH, height=MAP_RUN_HEIGHT, end=MAP_RUN_FRAMES)
 
 
 def run_cli(

@@ -1,4 +1,4 @@
-"""Shared fixtures: where the real test data lives, and tiny helpers."""
+"""Shared fixtures: where the real test data lives, a small run folder with a map, and tiny helpers."""
 
 from __future__ import annotations
 
@@ -33,3 +33,19 @@ def kitti_root(test_data: Path) -> Path:
     if not (root / "sequences" / "06").is_dir():
         pytest.skip(f"KITTI odometry frames not found under {root}")
     return root
+
+
+@pytest.fixture(scope="session")
+def map_run(tmp_path_factory) -> Path:
+    """A run folder of ``cli_helpers.MAP_RUN`` (8 synthetic frames, a Gaussian map), made once; read only."""
+    from cli_helpers import MAP_RUN, map_run_dataset, run_cli
+
+    from giga.eval.run_camera import read_intrinsics
+
+    cwd = tmp_path_factory.mktemp("map_run")
+    proc = run_cli("giga", *MAP_RUN, f"hydra.run.dir={cwd}/run", cwd=cwd, env={"OMP_NUM_THREADS": "1"})
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    run = cwd / "run"
+    assert (run / "map.ply").is_file()
+    assert read_intrinsics(run) == map_run_dataset().intrinsics  # the camera the tools read back
+    return run

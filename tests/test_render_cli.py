@@ -11,7 +11,9 @@ import cv2
 import numpy as np
 import pytest
 import torch
-from cli_helpers import ORACLE, read_metrics, run_cli
+from cli_helpers import MAP_RUN_HEIGHT as HEIGHT
+from cli_helpers import MAP_RUN_WIDTH as WIDTH
+from cli_helpers import map_run_dataset, read_metrics, run_cli
 
 from giga.cli.render import interpolate_poses, main
 from giga.data.synthetic import SyntheticStreet
@@ -21,21 +23,10 @@ from giga.eval.run_camera import INTRINSICS, read_intrinsics, write_intrinsics
 from giga.eval.trajectory_io import read_trajectory
 from giga.geometry import make_pose, rotation_angle_deg, so3_exp
 
-N_FRAMES, WIDTH, HEIGHT = 8, 160, 48
-RUN = [*ORACLE, "map=gaussians", "renderer=cpu", "data.n_frames=30", f"data.end={N_FRAMES}", f"data.width={WIDTH}",
-       f"data.height={HEIGHT}", "tracker.max_interval=3", "eval.lpips=false"]
 
-
-@pytest.fixture(scope="module")
-def run_dir(tmp_path_factory) -> Path:
-    cwd = tmp_path_factory.mktemp("render")
-    proc = run_cli("giga", *RUN, f"hydra.run.dir={cwd}/run", cwd=cwd, env={"OMP_NUM_THREADS": "1"})
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    run = cwd / "run"
-    assert (run / "map.ply").is_file()
-    # the run writes the camera it used, which giga-render reads
-    assert read_intrinsics(run) == SyntheticStreet(n_frames=30, width=WIDTH, height=HEIGHT, end=N_FRAMES).intrinsics
-    return run
+@pytest.fixture
+def run_dir(map_run) -> Path:
+    return map_run
 
 
 def _image(path: Path) -> np.ndarray:
@@ -50,7 +41,7 @@ def test_keyframe_views_resemble_the_keyframes(run_dir, tmp_path):
     stamps, _ = read_trajectory(run_dir / "keyframes.txt", "tum")
     pngs = sorted(out.glob("frame_*.png"))
     assert len(stamps) >= 2 and len(pngs) == len(stamps)
-    frames = [f.image for f in SyntheticStreet(n_frames=30, width=WIDTH, height=HEIGHT, end=N_FRAMES)]
+    frames = [f.image for f in map_run_dataset()]
     scores = []
     for png, stamp in zip(pngs, stamps, strict=True):
         rendered = _image(png)

@@ -12,22 +12,17 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import NoReturn
 
 import numpy as np
 
+from giga.cli.args import ArgumentParser
 from giga.errors import GigaError
 
 TUM_MAX_DIFF_S = 0.01
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="giga-eval", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = ArgumentParser(prog="giga-eval", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run_dir", nargs="?", help="a run folder written by giga (trajectory.txt, ...)")
     p.add_argument("--est", help="estimated trajectory file")
     p.add_argument("--gt", help="ground-truth trajectory file")

@@ -69,6 +69,7 @@ def run(cfg: DictConfig) -> dict:
 
     from giga.build import build_components, check_config, check_requirements, instantiate
     from giga.callbacks.journal import JournalCallback
+    from giga.callbacks.keyframe_images import KeyframeImageCallback
     from giga.callbacks.progress import ProgressCallback
     from giga.callbacks.resources import ResourceCallback
     from giga.checkpoint import CHECKPOINT, remove_checkpoint
@@ -97,6 +98,8 @@ def run(cfg: DictConfig) -> dict:
         callbacks = [ProgressCallback(len(dataset), cfg.output.progress),
                      JournalCallback(run_dir, getattr(dataset, "intrinsics", None)),
                      ResourceCallback(run_dir, cfg.output.get("resources_every", 100))]
+        if cfg.output.keyframe_images:
+            callbacks.append(KeyframeImageCallback(run_dir))
         if cfg.get("logger"):
             given = {"dir": str(run_dir), "run_config": _plain_config(cfg)}
             if hydra_cfg.mode == RunMode.MULTIRUN and not cfg.logger.get("group"):

@@ -25,24 +25,19 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import NoReturn
 
 import numpy as np
 
-from giga.errors import ConfigError, DatasetError, GigaError
+from giga.cli.args import ArgumentParser, run_tool
+from giga.errors import ConfigError, DatasetError
 from giga.types import Intrinsics
 
 RENDERERS = ("cpu", "torch", "gsplat")
 CAMERA_FLAGS = ("fx", "fy", "cx", "cy", "image_width", "image_height")
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="giga-render", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = ArgumentParser(prog="giga-render", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run_dir", help="a run folder written by giga (map.ply, trajectory.txt, intrinsics.json)")
     p.add_argument("--map", help="the 3DGS PLY to render (default RUN_DIR/map.ply)")
     poses = p.add_mutually_exclusive_group()
@@ -211,11 +206,9 @@ def main(argv: list[str] | None = None) -> int:
 
     sleeping_openmp_threads()
     args = _parser().parse_args(argv)
-    try:
-        summary = run(args)
-    except GigaError as e:
-        print(f"giga-render: error: {' '.join(str(e).split())}", file=sys.stderr)
-        return 2
+    status, summary = run_tool("giga-render", run, args)
+    if status:
+        return status
     print(f"giga-render: {summary['frames']} views at {summary['width']}x{summary['height']} -> {summary['out']}"
           + (f" (video {summary['video']})" if summary["video"] else ""))
     return 0

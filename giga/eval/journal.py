@@ -56,6 +56,15 @@ def _lines(path: Path) -> list[dict]:
     return lines
 
 
+def frame_lines(run_dir: str | Path) -> list[dict]:
+    """Each posed frame's last line in the journal of ``run_dir``, in the order the frames came."""
+    frames: dict[int, dict] = {}
+    for line in _lines(Path(run_dir) / FRAMES):
+        if "ref_T_cam" in line:
+            frames[line["index"]] = line
+    return list(frames.values())
+
+
 def read_journal(run_dir: str | Path) -> JournalTrajectory | None:
     """The trajectory the journal of ``run_dir`` holds; None when it has no posed frame."""
     run_dir = Path(run_dir)

@@ -60,7 +60,7 @@ def write_trajectories(
         write_tum(run_dir / GROUNDTRUTH, timestamps, gt_poses)
 
 
-def _frame_indices(stamps: np.ndarray, query: np.ndarray, path: Path) -> np.ndarray:
+def frame_indices(stamps: np.ndarray, query: np.ndarray, path: Path) -> np.ndarray:
     """Index into ``stamps`` [N] of each of ``query`` [K]; DatasetError when one has no match."""
     order = np.argsort(stamps)
     sorted_stamps = stamps[order]
@@ -205,7 +205,7 @@ def read_run(run_dir: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | 
     mask = np.zeros(len(stamps), dtype=bool)
     if (run_dir / KEYFRAMES).is_file():
         kf_stamps, _ = read_trajectory(run_dir / KEYFRAMES, "tum")
-        mask[_frame_indices(stamps, kf_stamps, run_dir / KEYFRAMES)] = True
+        mask[frame_indices(stamps, kf_stamps, run_dir / KEYFRAMES)] = True
     gt = None
     if (run_dir / GROUNDTRUTH).is_file():
         gt_stamps, gt = read_trajectory(run_dir / GROUNDTRUTH, "tum")

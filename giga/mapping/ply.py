@@ -1,8 +1,9 @@
 """Gaussians to and from the standard 3DGS PLY layout that common splat viewers open.
 
 Binary little-endian float32 vertices: x y z, nx ny nz (zeros), f_dc_0..2 (degree-0 SH: (rgb - 0.5)
-/ C0), f_rest_0..44 (zeros: no higher SH bands), opacity (logit), scale_0..2 (log), rot_0..3
-(w x y z, as 3DGS stores them).
+/ C0), f_rest_* (only at an SH degree above 0, and zeros: giga's colours have no higher bands; some
+viewers insist on degree 3's 45), opacity (logit), scale_0..2 (log), rot_0..3 (w x y z, as 3DGS
+stores them).
 """
 
 from __future__ import annotations
@@ -12,29 +13,37 @@ import numpy as np
 from giga.types import Gaussians
 
 SH_C0 = 0.28209479177387814
-N_REST = 45
-FIELDS = ("x", "y", "z", "nx", "ny", "nz", "f_dc_0", "f_dc_1", "f_dc_2",
-          *(f"f_rest_{i}" for i in range(N_REST)), "opacity", "scale_0", "scale_1", "scale_2",
-          "rot_0", "rot_1", "rot_2", "rot_3")
+MAX_SH_DEGREE = 3
 _EPS = 1e-6
 
 
-def save_ply(path: str, gaussians: Gaussians) -> None:
-    """Write ``gaussians`` to ``path``."""
+def fields(sh_degree: int = 0) -> tuple[str, ...]:
+    """The vertex properties, in order, of a PLY at ``sh_degree`` (0-3)."""
+    if not 0 <= sh_degree <= MAX_SH_DEGREE:
+        raise ValueError(f"SH degree must be 0 to {MAX_SH_DEGREE}, got {sh_degree}")
+    n_rest = 3 * ((sh_degree + 1) ** 2 - 1)
+    return ("x", "y", "z", "nx", "ny", "nz", "f_dc_0", "f_dc_1", "f_dc_2",
+            *(f"f_rest_{i}" for i in range(n_rest)), "opacity", "scale_0", "scale_1", "scale_2",
+            "rot_0", "rot_1", "rot_2", "rot_3")
+
+
+def save_ply(path: str, gaussians: Gaussians, sh_degree: int = 0) -> None:
+    """Write ``gaussians`` to ``path``, with the zero SH bands of ``sh_degree`` when a viewer needs them."""
     def host(t):
         return t.detach().cpu().double().numpy()
 
+    names = fields(sh_degree)
     n = len(gaussians)
-    rows = np.zeros((n, len(FIELDS)), dtype=np.float32)
+    rows = np.zeros((n, len(names)), dtype=np.float32)
     rows[:, 0:3] = host(gaussians.means)
     rows[:, 6:9] = (host(gaussians.colors) - 0.5) / SH_C0
     o = np.clip(host(gaussians.opacities), _EPS, 1.0 - _EPS)
-    rest = 9 + N_REST
+    rest = names.index("opacity")
     rows[:, rest] = np.log(o / (1.0 - o))
     rows[:, rest + 1:rest + 4] = np.log(np.maximum(host(gaussians.scales), 1e-12))
     rows[:, rest + 4:rest + 8] = host(gaussians.quats)
     header = ["ply", "format binary_little_endian 1.0", f"element vertex {n}",
-              *(f"property float {f}" for f in FIELDS), "end_header"]
+              *(f"property float {f}" for f in names), "end_header"]
     with open(path, "wb") as fh:
         fh.write(("\n".join(header) + "\n").encode("ascii"))
         fh.write(rows.astype("<f4").tobytes())

@@ -274,7 +274,7 @@ def test_ply_round_trip(tmp_path):
     for field in ("means", "quats", "scales", "opacities", "colors"):
         assert torch.allclose(getattr(loaded, field), getattr(saved, field), atol=1e-5, rtol=1e-4), field
     header = path.read_bytes().split(b"end_header")[0].decode()
-    assert "property float f_rest_44" in header and "property float rot_3" in header
+    assert "f_rest" not in header and "property float rot_3" in header  # SH degree 0: no zero bands
 
 
 # -- optimisation ----------------------------------------------------------------------------------
