@@ -1,5 +1,5 @@
 # giga: the GigaSLAM pipeline. Pick components by group: `giga data=kitti tracker=gt map=none`.
-# Groups: data, tracker, depth, map, renderer, loop, backend, logger (+experiment=NAME).
+# Groups: data, tracker, depth, map, renderer, loop, backend, logger, viewer (+experiment=NAME).
 defaults:
   - data: synthetic
   - tracker: dfvo
@@ -9,6 +9,7 @@ defaults:
   - loop: dbow
   - backend: sim3
   - logger: none
+  - viewer: none
   - _self_
 
 seed: 0

@@ -159,6 +159,7 @@ def _evaluate(run_dir: Path, alignment: str, metrics: dict) -> dict:
 
 
 def _image_metrics(result, components, cfg, renders_dir: Path) -> dict:
+    log.info("evaluating the map's views: %d keyframes, %d novel views", len(result.keyframes), len(result.heldout))
     try:
         return evaluate_views(components.map, components.renderer, result.keyframes,
                               result.heldout_views(), render_width=cfg.eval.render_width,

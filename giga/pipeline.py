@@ -208,6 +208,9 @@ class Pipeline:
             self._restore(resume, result)
         self._started = time.perf_counter() - result.wall_s  # a resumed run's clock goes on
         self._emit("on_run_start", result)
+        hooks = self._map_hooks()
+        if hooks:  # for callbacks that show the map as it grows, from their own threads
+            self._emit("watch_map", result, hooks["render"], hooks["gaussians"])
         try:
             for frame in _read(frames, result):
                 self._step(frame, result)
@@ -408,8 +411,11 @@ class Pipeline:
     def _refine(self, result: RunResult) -> None:
         if self.c.map is None or self.c.renderer is None or not result.keyframes:
             return
+        start = time.perf_counter()
         with _timed(result, "refine"):
             figures = self.c.map.refine(result.posed_keyframes(), self.c.renderer)
+        if figures:
+            log.info("final refinement done in %.0f s", time.perf_counter() - start)
         if figures:  # the last mapping step's figures stay; the refinement's come beside them
             last = result.map_stats[-1] if result.map_stats else {"keyframe": len(result.keyframes) - 1}
             result.map_stats.append({**last, **self.c.map.stats(), **{f"refine_{k}": v for k, v in figures.items()}})

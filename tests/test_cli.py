@@ -76,12 +76,21 @@ def test_a_fallback_keeps_the_overrides_it_has(tmp_path):
     assert metrics["fallbacks"]["renderer"]["used"] == "cpu"
 
 
-def test_unknown_option_lists_the_valid_ones(tmp_path):
-    proc = run_cli("giga", "tracker=nope", cwd=tmp_path)
-    assert proc.returncode != 0
-    err = proc.stderr + proc.stdout
-    assert "Could not find 'tracker/nope'" in err and "Available options" in err and "gt" in err
-    assert not (tmp_path / "outputs").exists() or not any((tmp_path / "outputs").rglob("metrics.json"))
+@pytest.mark.parametrize(("args", "sentence"), [
+    (["tracker=dfv"], "tracker=dfv: tracker has no option dfv (did you mean dfvo?); its options are dfvo, gt, "
+                      "photometric"),
+    (["tracker/features=sfit"], "tracker/features has no option sfit (did you mean sift?)"),
+    (["tracker.min_matchs=3"], "tracker.min_matchs: tracker has no setting min_matchs (did you mean "
+                               "tracker.min_matches?)"),
+    (["eval.lpisp=false"], "(did you mean eval.lpips?)"),
+    (["trackr=gt"], "giga's config has no setting trackr (did you mean tracker?)"),
+])
+def test_a_misspelt_option_or_setting_is_one_line_with_the_closest_names(tmp_path, args, sentence):
+    proc = run_cli("giga", *args, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    (line,) = proc.stderr.strip().splitlines()
+    assert line.startswith("giga: error: ") and sentence in line, line
+    assert not (tmp_path / "outputs").exists()  # nothing started, no folder made
 
 
 @pytest.mark.parametrize(

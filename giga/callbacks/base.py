@@ -12,6 +12,11 @@ class Callback:
 
     def on_run_start(self, result) -> None: ...
 
+    def watch_map(self, result, render, gaussians) -> None:
+        """Right after ``on_run_start``, when the run has a map and a renderer: its read hooks
+        (``render(pose, intrinsics)``, ``gaussians(pose, intrinsics)``, as trackers get them). Each takes
+        the map's lock, so call them from the callback's own thread: tracking never waits on a viewer."""
+
     def on_frame(self, result, record) -> None: ...
 
     def on_frames_revised(self, result, records) -> None:
@@ -29,3 +34,7 @@ class Callback:
         """The final ``metrics.json`` content, after evaluation."""
 
     def close(self) -> None: ...
+
+    def linger(self) -> None:
+        """Once every callback is closed and the outputs are written: a callback that serves the
+        run's final state (a viewer) waits here until the user stops it (Ctrl-C)."""

@@ -21,6 +21,14 @@ def _map_size(result) -> str:
     return ""
 
 
+def _rate(frames: int, seconds: float) -> str:
+    """Frames per second, or seconds per frame when slower than one a second (a mapping run on a CPU)."""
+    if frames <= 0:
+        return "0 frames"
+    fps = frames / seconds
+    return f"{fps:.1f} fps" if fps >= 1 else f"{1 / fps:.1f} s/frame"
+
+
 class ProgressCallback(Callback):
     """Frames/s, keyframes, loops and map size while the sequence runs."""
 
@@ -48,8 +56,8 @@ class ProgressCallback(Callback):
 
     def _status(self, result) -> str:
         elapsed = max(time.perf_counter() - self._start, 1e-9)
-        fps = (len(result.frames) - self._first) / elapsed
-        return f"{fps:.1f} fps kf={len(result.keyframes)} loops={len(result.loops)}{_map_size(result)}"
+        return f"{_rate(len(result.frames) - self._first, elapsed)} kf={len(result.keyframes)} " \
+               f"loops={len(result.loops)}{_map_size(result)}"
 
     def on_frame(self, result, record) -> None:
         n = len(result.frames)

@@ -106,6 +106,8 @@ def run(cfg: DictConfig) -> dict:
                 given["group"] = Path(hydra_cfg.sweep.dir).name  # a sweep's jobs are one group
             # _recursive_=False: the run's config is handed over as data, its _target_ nodes not built
             callbacks.append(instantiate(cfg.logger, "logger", _recursive_=False, _convert_="all", **given))
+        if cfg.get("viewer"):
+            callbacks.append(instantiate(cfg.viewer, "viewer", dir=str(run_dir)))
         pipeline = Pipeline(components, callbacks, cfg.mapping.window_recent, cfg.mapping.window_random, cfg.seed,
                             heldout_every=cfg.eval.heldout_every, checkpoint=plan,
                             map_asynchronous=map_asynchronous, map_max_behind=cfg.mapping.max_behind)
@@ -123,6 +125,8 @@ def run(cfg: DictConfig) -> dict:
     finally:
         for cb in callbacks:
             _quietly(cb.close)
+        for cb in callbacks:  # a viewer keeps serving the final state until Ctrl-C
+            _quietly(cb.linger)
         components.close()
         if hasattr(dataset, "close"):
             dataset.close()
@@ -351,6 +355,7 @@ def main() -> None:
     sleeping_openmp_threads()
     import hydra
 
+    from giga.cli.overrides import override_problem
     from giga.plugins.search_path import register_search_path
 
     register_search_path()
@@ -360,7 +365,7 @@ def main() -> None:
     except GigaError as exc:
         print(f"giga: error: {exc}", file=sys.stderr, flush=True)
         sys.exit(exit_code("bad_input"))
-    problem = _run_dir_problem(args)
+    problem = override_problem(args) or _run_dir_problem(args)
     if problem:  # before Hydra, which would write its config and log into the folder (or fail with a traceback)
         print(f"giga: error: {problem}", file=sys.stderr, flush=True)
         sys.exit(exit_code("bad_input"))

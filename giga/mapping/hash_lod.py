@@ -36,6 +36,7 @@ of the map is on disk.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -61,6 +62,8 @@ from giga.mapping.spatial_hash import VoxelHashTable
 from giga.mapping.views import View, ViewCache
 from giga.render.inputs import ALPHA_MIN
 from giga.types import Camera, Gaussians, Keyframe, PoseUpdates
+
+log = logging.getLogger("giga")
 
 __all__ = ["HashLoDMap", "load_ply"]
 
@@ -340,6 +343,7 @@ class HashLoDMap(MapRepresentation, Stateful):
         if not len(self.positions) or not len(keyframes) or not iterations:
             return {}
         rng = np.random.default_rng([self.seed, self.params.n_steps])
+        log.info("final refinement of the map: %d steps, one of its %d keyframes each", iterations, len(keyframes))
 
         def batch(i: int) -> list[View]:  # one keyframe at a time: a long run's keyframes never all in memory
             kf = self.keyframes.register(keyframes[int(rng.integers(len(keyframes)))])
@@ -348,7 +352,7 @@ class HashLoDMap(MapRepresentation, Stateful):
 
         with torch_threads(self.threads):
             return fit(batch, self._decode_view, self._refine_loss, renderer, self.params, iterations,
-                       self._decay_offset_lr)
+                       self._decay_offset_lr, progress="final refinement")
 
     # -- loop closure ------------------------------------------------------------------------------
     def apply_pose_updates(self, updates: PoseUpdates) -> None:

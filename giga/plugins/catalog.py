@@ -21,7 +21,7 @@ EXTERNAL = {
     ("backend", "gtsam"): "pip install 'giga-slam[gtsam]'",
 }
 
-GROUPS = ("data", *INTERFACES, "tracker/features", "logger", "experiment")
+GROUPS = ("data", *INTERFACES, "tracker/features", "logger", "viewer", "experiment")
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,1 @@
+# No live viewer (see viewer=viser; logger=rerun records a run to watch later).

@@ -1,0 +1,81 @@
+"""The command line's overrides checked before Hydra runs anything: one sentence and exit status 2.
+
+Hydra reports a group option that does not exist, or a key no setting has, with exit status 1 and
+no suggestion. Composing the config once beforehand, with the same overrides, finds the same
+mistakes; each is then named with its closest valid spellings, as every other bad input is.
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+
+SUGGESTIONS = 3
+OTHER_CONFIG = ("-cn", "--config-name", "-cp", "--config-path", "-cd", "--config-dir")  # not giga's config
+SKIPPED = ("-m", "--multirun", *OTHER_CONFIG)
+
+
+def override_problem(args: list[str]) -> str | None:
+    """Why giga's config cannot take the overrides in ``args``, or None (also for sweeps, ``-m``,
+    which Hydra expands job by job, and for another config than giga's)."""
+    from hydra.errors import ConfigCompositionException, MissingConfigException, OverrideParseException
+
+    if any(a.partition("=")[0] in SKIPPED for a in args):
+        return None
+    overrides = [a for a in args if "=" in a and not a.startswith("-") and not _key(a).startswith("hydra.")]
+    try:
+        _compose(overrides)
+    except MissingConfigException as exc:
+        return _missing_option(str(exc))
+    except ConfigCompositionException as exc:
+        return _unknown_key(str(exc), overrides)
+    except OverrideParseException as exc:
+        return f"cannot read the overrides ({str(exc).splitlines()[0]}): write them as key=value"
+    return None
+
+
+def _compose(overrides: list[str]):
+    from hydra import compose, initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_module("giga.conf", version_base="1.3"):
+            return compose("giga", overrides=overrides)
+    finally:
+        GlobalHydra.instance().clear()
+
+
+def _missing_option(message: str) -> str:
+    found = re.search(r"Could not find '(.+)/([^/']+)'", message)
+    if found is None:
+        return message.splitlines()[0]
+    group, name = found[1], found[2]
+    options = re.findall(r"^\t(\S+)$", message.split("Config search path")[0], flags=re.MULTILINE)
+    return (f"{group}={name}: {group} has no option {name}"
+            f"{_did_you_mean(difflib.get_close_matches(name, options, SUGGESTIONS))}; its options are "
+            f"{', '.join(options)} (giga-plugins lists every group's)")
+
+
+def _unknown_key(message: str, overrides: list[str]) -> str:
+    found = re.search(r"Could not override '([^']+)'", message)
+    if found is None:
+        return message.splitlines()[0]
+    key = found[1]
+    parent, _, leaf = key.rpartition(".")
+    from omegaconf import OmegaConf
+
+    cfg = _compose([o for o in overrides if _key(o) != key])
+    node = OmegaConf.select(cfg, parent) if parent else cfg
+    names = [str(k) for k in node.keys()] if hasattr(node, "keys") else []
+    known = [f"{parent}.{n}" if parent else n for n in difflib.get_close_matches(leaf, names, SUGGESTIONS)]
+    where = parent if parent else "giga's config"
+    return f"{key}: {where} has no setting {leaf}{_did_you_mean(known)}; +{key}=... would add one"
+
+
+def _did_you_mean(close: list[str]) -> str:
+    return f" (did you mean {' or '.join(close)}?)" if close else ""
+
+
+def _key(arg: str) -> str:
+    return arg.partition("=")[0].lstrip("+~")

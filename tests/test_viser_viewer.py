@@ -1,0 +1,111 @@
+"""viewer=viser: a page that connects and leaves at any time during a run sees it, the final state is
+served until Ctrl-C, and the run's exit status is the run's. The scene is read as viser's browser
+client receives it: the websocket messages, decoded."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import time
+from collections import Counter
+from pathlib import Path
+
+import msgspec
+import pytest
+import viser
+import zstandard
+from cli_helpers import BIN, MAP_RUN
+from websockets.sync.client import connect
+
+from giga.callbacks.viser_viewer import ViserViewer
+from giga.errors import ConfigError
+from giga.eval.trajectory_io import read_trajectory
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _page(port: int, seconds: float, abrupt: bool = False) -> list[dict]:
+    """The messages a browser page receives in ``seconds`` after connecting; ``abrupt``: then it vanishes
+    without closing the connection (a tab killed, a laptop lid shut)."""
+    received = []
+    with connect(f"ws://127.0.0.1:{port}", subprotocols=[f"viser-v{viser.__version__}"], max_size=None) as ws:
+        if abrupt:
+            ws.socket.shutdown(socket.SHUT_RDWR)
+            return received
+        end = time.monotonic() + seconds
+        while (left := end - time.monotonic()) > 0:
+            try:
+                raw = ws.recv(timeout=left)
+            except TimeoutError:
+                break
+            size, packed = int.from_bytes(raw[:8], "little"), int.from_bytes(raw[8:16], "little")
+            inner = zstandard.ZstdDecompressor().decompress(raw[16:16 + packed], max_output_size=size)
+            received += msgspec.msgpack.decode(inner)["messages"]
+    return received
+
+
+def _names(messages: list[dict], kind: str) -> set[str]:
+    return {m.get("name") for m in messages if m.get("type") == kind}
+
+
+@pytest.mark.slow
+def test_pages_coming_and_going_during_a_run_then_the_final_state_until_ctrl_c(tmp_path):
+    port = _free_port()
+    args = [str(BIN / "giga"), *MAP_RUN, "data.end=12", "viewer=viser", f"viewer.port={port}", "viewer.refresh_s=0.1",
+            "viewer.map_every=1", f"hydra.run.dir={tmp_path}/run"]
+    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                            env={**os.environ, "OMP_NUM_THREADS": "1", "HYDRA_FULL_ERROR": "0"})
+    try:
+        lines = iter(proc.stdout.readline, "")
+        assert any(f"viewer at http://127.0.0.1:{port}" in line for line in lines)
+        visits, run_dir = 0, tmp_path / "run"
+        while "serving the final state" not in (line := next(lines)):  # pages come and go while it runs
+            if proc.poll() is not None:
+                pytest.fail(f"the run ended while pages came and went (exit {proc.returncode}), at: {line}")
+            _page(port, 0.2, abrupt=visits % 2 == 1)
+            visits += 1
+        assert visits >= 3
+        assert json.loads((run_dir / "metrics.json").read_text())["status"] == "completed"
+        final = _page(port, 3.0)  # a page opened after the run: the whole final scene
+        kinds = Counter(m.get("type") for m in final)
+        frustums = _names(final, "CameraFrustumMessage")
+        n_keyframes = len(read_trajectory(run_dir / "keyframes.txt", "tum")[0])
+        assert {f"/keyframes/{i:06d}" for i in range(n_keyframes)} | {"/camera"} == frustums
+        assert {"/trajectory/estimate", "/trajectory/ground_truth"} <= _names(final, "LineSegmentsMessage")
+        assert _names(final, "GaussianSplatsMessage") == {"/map/final"}  # the live map replaced
+        assert kinds["GuiImageMessage"] == 2  # the newest keyframe and its render
+        markdown = [m for m in final if m.get("type") == "GuiUpdateMessage"][-1]["updates"]["_markdown"]
+        assert "**status**: completed" in markdown and "**psnr**" in markdown
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=30) == 0  # Ctrl-C ends the serving; the run itself completed
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_bad_settings_are_refused():
+    with pytest.raises(ConfigError, match="refresh_s"):
+        ViserViewer(refresh_s=0)
+    with pytest.raises(ConfigError, match="image_width"):
+        ViserViewer(image_width=0)
+
+
+def test_a_viewer_without_a_page_or_a_map_draws_and_stops(tmp_path):
+    """The viewer's own lifecycle, in process: drawing thread started and stopped, the server freed."""
+    from giga.pipeline import RunResult
+
+    viewer = ViserViewer(port=_free_port(), keep_serving=False, refresh_s=0.05, dir=str(tmp_path))
+    viewer.on_run_start(RunResult())
+    viewer.on_metrics({"status": "completed"})
+    viewer.close()
+    assert viewer.server is None and viewer._thread is None
+    viewer.linger()  # nothing to serve: returns at once
+    assert not Path(tmp_path / "map.ply").exists()
