@@ -111,27 +111,37 @@ def test_splats_turned_to_opengl_render_the_same_views(map_run, tmp_path):
 
 
 def test_sh_degree_3_adds_the_45_zero_columns_viewers_may_insist_on(map_run, tmp_path):
-    out = _export(map_run, tmp_path / "ply3", "--format", "ply", "--sh-degree", "3")
-    header = _header(out / "splats.ply")
+    full = _export(map_run, tmp_path / "ply3", "--format", "ply", "--sh-degree", "3") / "splats.ply"
+    header = _header(full)
     assert "property float f_rest_44" in header and "f_rest_45" not in header
-    assert len(load_ply(str(out / "splats.ply"))) == len(load_ply(str(map_run / "map.ply")))
+    assert len(load_ply(str(full))) == len(load_ply(str(map_run / "map.ply")))
+    small = _export(map_run, tmp_path / "ply0", "--format", "ply") / "splats.ply"
+    assert small.stat().st_size < 0.30 * full.stat().st_size  # 17 of 62 columns: what the zeros cost
 
 
 @pytest.mark.slow
 def test_kitti_frames_are_exported_from_their_files(tmp_path, kitti_root):
-    """A dataset read from files keeps no copies: every frame's own PNG is exported."""
-    proc = run_cli("giga", "data=kitti", f"data.root={kitti_root}", "data.sequence=06", "data.end=6", "tracker=gt",
-                   "depth=none", *NO_MAP, f"hydra.run.dir={tmp_path}/run", cwd=tmp_path)
+    """A dataset read from files keeps no copies: each frame's own PNG is exported, the keyframes by
+    default, every frame with --frames all, with the run's camera."""
+    proc = run_cli("giga", "data=kitti", f"data.root={kitti_root}", "data.sequence=06", "data.end=12",
+                   "tracker=dfvo", "tracker/features=sift", "depth=none", *NO_MAP, f"hydra.run.dir={tmp_path}/run",
+                   cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-3000:]
     run = tmp_path / "run"
     assert not (run / "keyframe_images").exists()
-    out = _export(run, tmp_path / "colmap", "--format", "colmap", "--frames", "all")
+    model = pycolmap.Reconstruction(str(_export(run, tmp_path / "kf", "--format", "colmap") / "sparse" / "0"))
+    assert len(model.images) == len(_keyframes(run)) >= 3
+    camera = json.loads((run / "intrinsics.json").read_text())
+    (cam,) = model.cameras.values()
+    assert (cam.width, cam.height) == (camera["width"], camera["height"])
+    assert np.allclose(cam.params, [camera["fx"], camera["fy"], camera["cx"], camera["cy"]])
+    out = _export(run, tmp_path / "all", "--format", "colmap", "--frames", "all")
     names = sorted(p.name for p in (out / "images").iterdir())
-    assert names == [f"{i:06d}.png" for i in range(6)]
+    assert names == [f"{i:06d}.png" for i in range(12)]
     source = kitti_root / "sequences" / "06" / "image_0" / "000003.png"
     assert (out / "images" / "000003.png").read_bytes() == source.read_bytes()
     model = pycolmap.Reconstruction(str(out / "sparse" / "0"))
-    assert len(model.images) == 6 and len(model.points3D) == 0  # no map, no points
+    assert len(model.images) == 12 and len(model.points3D) == 0  # no map, no points
 
 
 def _without_keyframe_images(run: Path) -> None:

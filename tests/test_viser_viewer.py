@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -13,14 +14,16 @@ import time
 from collections import Counter
 from pathlib import Path
 
+import cv2
 import msgspec
+import numpy as np
 import pytest
 import viser
 import zstandard
 from cli_helpers import BIN, MAP_RUN
 from websockets.sync.client import connect
 
-from giga.callbacks.viser_viewer import ViserViewer
+from giga.callbacks.viser_viewer import ESTIMATE, ViserViewer
 from giga.errors import ConfigError
 from giga.eval.trajectory_io import read_trajectory
 
@@ -89,6 +92,48 @@ def test_pages_coming_and_going_during_a_run_then_the_final_state_until_ctrl_c(t
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def _start(tmp_path: Path, port: int, *extra: str) -> subprocess.Popen:
+    args = [str(BIN / "giga"), *MAP_RUN, "data.end=12", "viewer=viser", f"viewer.port={port}", *extra,
+            f"hydra.run.dir={tmp_path}/run"]
+    return subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                            env={**os.environ, "OMP_NUM_THREADS": "1", "HYDRA_FULL_ERROR": "0"})
+
+
+@pytest.mark.slow
+def test_headless_chromium_draws_the_path_and_the_map(tmp_path):
+    """The page as a browser draws it (three.js on software WebGL): not a blank canvas. The
+    screenshot stays in the test's folder."""
+    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    if browser is None:
+        pytest.skip("no chromium: scripts/setup.sh installs the distribution's package as root")
+    port = _free_port()
+    proc = _start(tmp_path, port)
+    try:
+        assert any("serving the final state" in line for line in iter(proc.stdout.readline, ""))
+        shot = tmp_path / "viewer.png"
+        subprocess.run([browser, "--headless=new", "--no-sandbox", "--use-angle=swiftshader",
+                        "--enable-unsafe-swiftshader", "--window-size=1280,800", "--virtual-time-budget=20000",
+                        f"--screenshot={shot}", f"http://127.0.0.1:{port}"], capture_output=True, timeout=120)
+        image = cv2.cvtColor(cv2.imread(str(shot)), cv2.COLOR_BGR2RGB).astype(int)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=30)
+    scene = image[150:, :900]  # below the browser's notices, left of the figures panel
+    path = _shade_of(scene, ESTIMATE)
+    assert path.sum() > 200, f"no path or frustum drawn ({shot})"
+    # measured 9-10 % with the map in view, 1 % with only frustums in view: the splats are drawn
+    splats = (np.abs(scene - 255).sum(axis=2) > 60) & ~path  # the background is white
+    assert splats.mean() > 0.03, f"no map: {splats.mean():.3f} of the canvas drawn besides the path ({shot})"
+
+
+def _shade_of(image: np.ndarray, colour) -> np.ndarray:
+    """Pixels of ``colour`` over the white background, thin lines' anti-aliased blends included."""
+    white, towards = np.array([255.0, 255.0, 255.0]), np.array(colour, float) - 255.0
+    t = ((image - white) @ towards) / (towards @ towards)
+    off_line = np.linalg.norm(image - white - t[..., None] * towards, axis=2)
+    return (t > 0.2) & (off_line < 20)
 
 
 def test_bad_settings_are_refused():

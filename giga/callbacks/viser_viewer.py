@@ -71,6 +71,7 @@ class ViserViewer(Callback):
         self._map_hooks = None
         self._mapped_at = -1  # keyframe the live map was last shown from
         self._final_drawn = False  # the final map replaced the live one
+        self._framed_extent = 0.0  # the size of the path the initial view was set for
         self._shown: dict[int, bool] = {}  # keyframe frustums in the scene: id -> shown with its image
         self._start = time.perf_counter()
         self._draws, self._draw_cpu_s = 0, 0.0  # what drawing cost (its thread's CPU time), logged at close
@@ -186,6 +187,7 @@ class ViserViewer(Callback):
         if len(truth) == len(frames):
             _polyline(scene, "/trajectory/ground_truth", np.array(truth), TRUTH)
         scale = _frustum_scale(path)
+        self._frame_the_path(path, scale)
         with_images = images if self.frustum_images else {}
         for kf in (sorted(poses) if moved else [k for k in sorted(poses) if k not in self._shown]):
             self._frustum(f"/keyframes/{kf:06d}", poses[kf], intrinsics[kf], with_images.get(kf), scale)
@@ -209,6 +211,18 @@ class ViserViewer(Callback):
                 self._final_map()
             figures.update({k: final[k] for k in FINAL_FIGURES if final.get(k) is not None})
         self._gui["figures"].content = "\n".join(f"- **{k}**: {_shown(v)}" for k, v in figures.items())
+
+    def _frame_the_path(self, path: np.ndarray, scale: float) -> None:
+        """A page opened (or reset) now starts above and behind the path, all of it in view."""
+        extent = max(float(np.linalg.norm(np.ptp(path, axis=0))), 20.0 * scale)
+        if extent <= 1.2 * self._framed_extent:
+            return
+        self._framed_extent = extent
+        centre = path.mean(axis=0)
+        camera = self.server.initial_camera
+        camera.look_at = centre
+        camera.position = centre + extent * np.array([0.0, -0.8, -0.6])  # up is -y, forward +z
+        camera.up = (0.0, -1.0, 0.0)
 
     def _frustum(self, name: str, pose: np.ndarray, K, image: np.ndarray | None, scale: float) -> None:
         thumb = None if image is None else _thumbnail(image, self.image_width)

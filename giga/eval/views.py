@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from giga.heartbeat import Heartbeat
 from giga.keyframe_store import KeyframeStore, OnDemand
 from giga.types import Camera, Frame
 
@@ -41,7 +42,9 @@ def _score(views, map_, renderer, render_width, lpips_fn, save_dir: Path | None,
 
     scores: dict[str, list] = {"psnr": [], "ssim": [], "lpips": [], "n_gaussians": [], "frustum": []}
     every = max(1, len(views) // max(1, max_saved))
+    heartbeat = Heartbeat(f"evaluating the {prefix} views", len(views))
     for i, (frame, pose) in enumerate(views):
+        heartbeat.tick(i)
         pred, n_gaussians, stats = _render_scaled(map_, renderer, frame, pose, render_width)
         gt = torch.from_numpy(frame.image).float() / 255.0
         scores["psnr"].append(float(psnr(pred, gt)))

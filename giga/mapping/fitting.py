@@ -9,20 +9,17 @@ parameters and Adam state as they were).
 from __future__ import annotations
 
 import contextlib
-import logging
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import torch
 
+from giga.heartbeat import Heartbeat
 from giga.interfaces import Renderer
 from giga.mapping.params import ParamSet
 from giga.mapping.views import View
 from giga.types import Gaussians, RenderOutput
-
-log = logging.getLogger("giga")
-HEARTBEAT_S = 30.0  # a long fit (the final refinement) says how far it is this often
 
 
 @dataclass
@@ -64,14 +61,14 @@ def fit(
 ) -> dict[str, float | int]:
     """Run ``iterations`` steps over ``views_for(i)``; returns loss and PSNR of the first and last
     step (means over their views), steps rolled back and seconds per step. With ``progress`` (a
-    name), a line every ``HEARTBEAT_S`` seconds says how many steps are done."""
+    name), a line every half minute says how far it is (``giga.heartbeat``)."""
     history: list[dict[str, float]] = []
     rolled_back = 0
-    start = last_said = time.perf_counter()
+    start = time.perf_counter()
+    heartbeat = Heartbeat(progress, iterations) if progress else None
     for i in range(iterations):
-        if progress and time.perf_counter() - last_said >= HEARTBEAT_S:
-            last_said = time.perf_counter()
-            log.info("%s: step %d/%d, %.0f s so far", progress, i, iterations, last_said - start)
+        if heartbeat is not None:
+            heartbeat.tick(i)
         if before_step is not None:
             before_step()
         params.zero_grad()
