@@ -1,10 +1,11 @@
 """``giga-eval``: trajectory metrics of a finished run folder, or of any estimate / ground-truth pair.
 
-    giga-eval RUN_DIR [--align sim3|se3|none]
+    giga-eval RUN_DIR|SWEEP_DIR [--align sim3|se3|none]
     giga-eval --est EST --gt GT --format kitti|tum [--align ...] [--est-times F --gt-times F]
 
-Prints the metrics as JSON on stdout. KITTI files pair up line by line; TUM files are associated
-by timestamp (evo, at most 0.01 s apart). User errors: one line on stderr, exit status 2.
+Prints the metrics as JSON on stdout; for a sweep's folder (``giga -m``), every job's, by job name.
+KITTI files pair up line by line; TUM files are associated by timestamp (evo, at most 0.01 s apart).
+User errors: one line on stderr, exit status 2.
 """
 
 from __future__ import annotations
@@ -70,8 +71,11 @@ def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> dict
     if args.run_dir is not None:
         if any(pair_args) or args.est_times or args.gt_times:
             parser.error("give either RUN_DIR or --est/--gt/--format, not both")
-        from giga.eval.run_folder import evaluate_run
+        from giga.eval.run_folder import evaluate_run, sweep_jobs
 
+        jobs = sweep_jobs(args.run_dir)
+        if jobs:
+            return {job.name: evaluate_run(job, args.align) for job in jobs}
         return evaluate_run(args.run_dir, args.align)
     if not all(pair_args):
         parser.error("give RUN_DIR, or all of --est, --gt and --format")

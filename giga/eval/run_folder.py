@@ -164,6 +164,22 @@ def _earlier_run(run_dir: Path) -> str | None:
     return None
 
 
+def is_run_folder(folder: str | Path) -> bool:
+    """Does ``folder`` hold a giga run (finished, failed or killed)?"""
+    folder = Path(folder)
+    return any((folder / name).is_file() for name in (METRICS, FRAMES, TRAJECTORY))
+
+
+def sweep_jobs(folder: str | Path) -> list[Path]:
+    """The run folders directly inside a sweep's folder (Hydra's ``-m`` writes ``0/``, ``1/``, ...), in
+    job order; [] when ``folder`` is not a sweep's."""
+    folder = Path(folder)
+    if not folder.is_dir() or is_run_folder(folder):
+        return []
+    jobs = [child for child in folder.iterdir() if child.is_dir() and is_run_folder(child)]
+    return sorted(jobs, key=lambda p: (0, int(p.name), "") if p.name.isdigit() else (1, 0, p.name))
+
+
 def is_running(run_dir: str | Path) -> bool:
     """Is a live run holding ``run_dir``?"""
     path = Path(run_dir) / LOCK
