@@ -3,7 +3,8 @@
 # 1 (Scaffold-GS-like) on a long synthetic street whose views reach far (a 600 m block with 280 m
 # straights, low buildings, hills 400 m out, the sky 1 km out), GT poses and depth. `giga
 # +experiment=ablation_lod` runs both settings (a multirun, outputs in multirun/<date>/<time>/0 and
-# /1); compare `frustum_anchors_mean` (per level) and `psnr` in each metrics.json. Every new voxel is
+# /1); `giga-report multirun/<date>/<time> --figures frustum_anchors_mean,psnr,peak_rss_mb` puts them side
+# by side (frustum anchors per level). Every new voxel is
 # inserted, as in the paper. The 1-level map draws ~2M Gaussians per view: on a CPU its run takes
 # about half an hour, hence one step per keyframe over a window of two.
 defaults:

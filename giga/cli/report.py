@@ -25,7 +25,8 @@ def _parser() -> ArgumentParser:
     p = ArgumentParser(prog="giga-report", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("folders", nargs="+", help="a sweep's folder (giga -m), or run folders")
     p.add_argument("--out", help="where report.md/.csv/.png go")
-    p.add_argument("--figures", default=",".join(FIGURES), help="metrics.json keys to show, comma-separated")
+    p.add_argument("--figures", default=",".join(FIGURES), help="metrics.json keys to show, comma-separated; "
+                   "a dotted key reaches into a group (map.n_anchors, stage_s.tracking)")
     return p
 
 

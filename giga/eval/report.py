@@ -50,9 +50,9 @@ def build_report(jobs: list[Path], figures: tuple[str, ...] = FIGURES) -> Report
     metrics = {job: _metrics(job) for job in jobs}
     keys = sorted({k for s in settings.values() for k in s})
     varying = [k for k in keys if len({s.get(k) for s in settings.values()}) > 1] if len(jobs) > 1 else keys
-    present = [f for f in figures if any(metrics[job].get(f) is not None for job in jobs)]
+    present = [f for f in figures if any(_figure(metrics[job], f) is not None for job in jobs)]
     rows = [{"job": _job_name(job, jobs), **{k: settings[job].get(k) for k in varying},
-             **{f: metrics[job].get(f) for f in present}} for job in jobs]
+             **{f: _figure(metrics[job], f) for f in present}} for job in jobs]
     return Report(varying, present, rows)
 
 
@@ -104,6 +104,15 @@ def _metrics(job: Path) -> dict:
         return json.loads(path.read_text())
     except ValueError as e:
         raise DatasetError(f"{path} is not valid JSON ({e})") from None
+
+
+def _figure(metrics: dict, key: str):
+    """``metrics[key]``; a dotted key reaches into a group (``map.n_anchors``, ``stage_s.tracking``).
+    A list (anchors per level) is shown whole."""
+    value = metrics
+    for part in key.split("."):
+        value = value.get(part) if isinstance(value, dict) else None
+    return value if not isinstance(value, dict) else None
 
 
 def _job_name(job: Path, jobs: list[Path]) -> str:

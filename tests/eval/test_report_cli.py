@@ -36,6 +36,14 @@ def test_the_report_puts_the_jobs_side_by_side(sweep, capsys):
     assert (sweep / "report.png").stat().st_size > 0  # one setting varies: each figure against it
 
 
+def test_figures_inside_groups_are_reached_by_dotted_keys(sweep, tmp_path, capsys):
+    assert report_main([str(sweep), "--out", str(tmp_path), "--figures", "n_keyframes,stage_s.tracking"]) == 0
+    rows = list(csv.DictReader(io.StringIO((tmp_path / "report.csv").read_text())))
+    tracking = [json.loads((sweep / r["job"] / "metrics.json").read_text())["stage_s"]["tracking"] for r in rows]
+    assert [float(r["stage_s.tracking"]) for r in rows] == tracking
+    assert int(rows[0]["n_keyframes"]) > int(rows[1]["n_keyframes"])  # a keyframe every 2 frames, then every 4
+
+
 def test_giga_eval_evaluates_every_job_of_a_sweep(sweep, capsys):
     assert eval_main([str(sweep)]) == 0
     metrics = json.loads(capsys.readouterr().out)
