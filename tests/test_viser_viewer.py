@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 import viser
 import zstandard
-from cli_helpers import BIN, MAP_RUN
+from cli_helpers import BIN, MAP_RUN, NO_MAP, ORACLE
 from websockets.sync.client import connect
 
 from giga.callbacks.viser_viewer import ESTIMATE, ViserViewer
@@ -126,6 +126,27 @@ def test_headless_chromium_draws_the_path_and_the_map(tmp_path):
     # measured 9-10 % with the map in view, 1 % with only frustums in view: the splats are drawn
     splats = (np.abs(scene - 255).sum(axis=2) > 60) & ~path  # the background is white
     assert splats.mean() > 0.03, f"no map: {splats.mean():.3f} of the canvas drawn besides the path ({shot})"
+
+
+@pytest.mark.slow
+def test_a_loop_closure_is_drawn_and_the_frustums_stand_at_the_final_poses(tmp_path):
+    port = _free_port()
+    args = [str(BIN / "giga"), *ORACLE, *NO_MAP, "loop=gt_proximity", "backend=sim3", "data.width=160",
+            "data.height=48", "viewer=viser", f"viewer.port={port}", f"hydra.run.dir={tmp_path}/run"]
+    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        assert any("serving the final state" in line for line in iter(proc.stdout.readline, ""))
+        final = _page(port, 3.0)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=30)
+    run_dir = tmp_path / "run"
+    assert json.loads((run_dir / "metrics.json").read_text())["n_loops"] >= 1
+    assert "/loops" in _names(final, "LineSegmentsMessage")
+    _, keyframes = read_trajectory(run_dir / "keyframes.txt", "tum")
+    positions = {m["name"]: m["position"] for m in final if m.get("type") == "SetPositionMessage"}
+    for i, pose in enumerate(keyframes):  # after the backend's corrections (small here: true poses)
+        assert np.allclose(positions[f"/keyframes/{i:06d}"], pose[:3, 3], atol=1e-4)
 
 
 def _shade_of(image: np.ndarray, colour) -> np.ndarray:
