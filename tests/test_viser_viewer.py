@@ -157,6 +157,23 @@ def _shade_of(image: np.ndarray, colour) -> np.ndarray:
     return (t > 0.2) & (off_line < 20)
 
 
+def test_the_true_path_is_drawn_aligned_to_a_monocular_estimate():
+    """A monocular run has its own scale and world: the true path is shown Sim(3)-aligned, as scored."""
+    from giga.callbacks.viser_viewer import _aligned_truth
+    from giga.geometry import make_pose, so3_exp
+
+    rng = np.random.default_rng(0)
+    estimate = {i: make_pose(so3_exp(rng.normal(scale=0.1, size=3)), rng.normal(size=3) * [5, 0.3, 5])
+                for i in range(6)}
+    world = make_pose(so3_exp(np.array([0.2, -1.0, 0.3])), np.array([4.0, -2.0, 7.0]), scale=3.0)
+    truth = {i: world @ pose for i, pose in estimate.items()}
+    truth = {i: np.vstack([np.hstack([p[:3, :3] / 3.0, p[:3, 3:]]), [0, 0, 0, 1]]) for i, p in truth.items()}
+    aligned = _aligned_truth(truth, estimate)
+    assert np.allclose(aligned, np.stack([estimate[i][:3, 3] for i in range(6)]), atol=1e-6)
+    two = {i: estimate[i] for i in (0, 1)}
+    assert np.allclose(_aligned_truth({i: truth[i] for i in (0, 1)}, two), [truth[0][:3, 3], truth[1][:3, 3]])
+
+
 def test_bad_settings_are_refused():
     with pytest.raises(ConfigError, match="refresh_s"):
         ViserViewer(refresh_s=0)

@@ -1,12 +1,12 @@
 """``viewer=viser``: the run in a web page as it happens (viser, as nerfstudio and gsplat use).
 
-Open the address it prints (``http://127.0.0.1:8080`` by default; the next free port when that one is
-taken). The page shows the keyframes' path and the true one, the keyframes as camera frustums (the
-newest ``frustum_images`` with their images), the current camera, loop closures as segments, the
-map's splats seen from the newest keyframe (every ``map_every`` keyframes), that view rendered
-beside the keyframe's image, and the run's figures. After the run the final map (``map.ply``)
-replaces the live one and the page keeps serving until Ctrl-C (``viewer.keep_serving=false``: the
-run exits as usual).
+Open the address it prints (``http://127.0.0.1:8080`` by default; the next free port when that one
+is taken). The page shows the keyframes' path and the true one (Sim(3)-aligned to it, as the ATE
+is), the keyframes as camera frustums (the newest ``frustum_images`` with their images), the current
+camera, loop closures as segments, the map's splats seen from the newest keyframe (every
+``map_every`` keyframes), that view rendered beside the keyframe's image, and the run's figures.
+After the run the final map (``map.ply``) replaces the live one and the page keeps serving until
+Ctrl-C (``viewer.keep_serving=false``: the run exits as usual).
 
 Tracking never waits for the page: the callback's events only note what changed (a pose, a
 reference to the keyframe's image), and the ``giga-viewer`` thread turns the newest state into
@@ -42,7 +42,7 @@ class _State:
     keyframe_images: dict[int, np.ndarray] = field(default_factory=dict)  # the newest ones, for frustums
     keyframe_intrinsics: dict[int, object] = field(default_factory=dict)
     frames: list[tuple[int, np.ndarray]] = field(default_factory=list)  # (keyframe id, ref_T_cam) per frame
-    truth: list[np.ndarray] = field(default_factory=list)  # true positions, while every frame has one
+    truth: dict[int, np.ndarray] = field(default_factory=dict)  # keyframe id -> its true world_T_cam, when known
     loops: list[tuple[int, int]] = field(default_factory=list)
     poses_moved: bool = False
     figures: dict = field(default_factory=dict)
@@ -101,6 +101,8 @@ class ViserViewer(Callback):
             s.keyframe_poses[keyframe.id] = np.array(keyframe.pose, np.float64)
             s.keyframe_images[keyframe.id] = keyframe.frame.image  # a reference: frames are not changed
             s.keyframe_intrinsics[keyframe.id] = keyframe.frame.intrinsics
+            if keyframe.frame.gt_pose is not None:
+                s.truth[keyframe.id] = np.array(keyframe.frame.gt_pose, np.float64)
             for old in [k for k in s.keyframe_images if k <= keyframe.id - max(self.frustum_images, 1)]:
                 del s.keyframe_images[old]
 
@@ -108,8 +110,6 @@ class ViserViewer(Callback):
         with self._lock:
             s = self._state
             s.frames.append((record.keyframe_id, np.array(record.ref_T_cam, np.float64)))
-            if record.gt_pose is not None and len(s.truth) == len(s.frames) - 1:
-                s.truth.append(np.asarray(record.gt_pose, np.float64)[:3, 3].copy())
             n = len(s.frames)
             s.figures = {"frames": n, "keyframes": len(result.keyframes), "loops": len(result.loops),
                          "lost": s.figures.get("lost", 0) + int(record.tracking_lost),
@@ -177,19 +177,21 @@ class ViserViewer(Callback):
             if not s.frames:  # a keyframe is noted before its frame: draw both together
                 return
             poses = dict(s.keyframe_poses)
-            frames, truth, loops = list(s.frames), list(s.truth), list(s.loops)
+            frames, truth, loops = list(s.frames), dict(s.truth), list(s.loops)
             moved, figures, final = s.poses_moved, dict(s.figures), s.final
             images, intrinsics = dict(s.keyframe_images), dict(s.keyframe_intrinsics)
             s.poses_moved = False
         scene = self.server.scene
         path = np.array([poses[kf][:3, 3] for kf in sorted(poses)])
-        _polyline(scene, "/trajectory/estimate", path, ESTIMATE)
-        if len(truth) == len(frames):
-            _polyline(scene, "/trajectory/ground_truth", np.array(truth), TRUTH)
+        fresh = [k for k in sorted(poses) if k not in self._shown]
+        if fresh or moved:  # the paths change only with their keyframes
+            _polyline(scene, "/trajectory/estimate", path, ESTIMATE)
+            if len(truth) == len(poses):
+                _polyline(scene, "/trajectory/ground_truth", _aligned_truth(truth, poses), TRUTH)
         scale = _frustum_scale(path)
         self._frame_the_path(path, scale)
         with_images = images if self.frustum_images else {}
-        for kf in (sorted(poses) if moved else [k for k in sorted(poses) if k not in self._shown]):
+        for kf in (sorted(poses) if moved else fresh):
             self._frustum(f"/keyframes/{kf:06d}", poses[kf], intrinsics[kf], with_images.get(kf), scale)
         for kf in [k for k, with_image in self._shown.items() if with_image and k not in with_images]:
             self._frustum(f"/keyframes/{kf:06d}", poses[kf], intrinsics[kf], None, scale)  # its image aged out
@@ -271,6 +273,19 @@ class ViserViewer(Callback):
             self._gui[key] = self.server.gui.add_image(image, label=key, format="jpeg")
         else:
             self._gui[key].image = image
+
+
+def _aligned_truth(truth: dict[int, np.ndarray], poses: dict[int, np.ndarray]) -> np.ndarray:
+    """The true keyframe positions Sim(3)-aligned to the estimate (a monocular run has its own
+    scale and frame), as the ATE aligns them; unaligned while too few to align."""
+    from giga.eval.trajectory import AlignmentError, align_trajectory
+
+    ids = sorted(poses)
+    true = np.stack([truth[i] for i in ids])
+    try:
+        return align_trajectory(true, np.stack([poses[i] for i in ids]), "sim3")[:, :3, 3]
+    except AlignmentError:  # fewer than three keyframes, or all on one spot
+        return true[:, :3, 3]
 
 
 def _polyline(scene, name: str, points: np.ndarray, colour) -> None:
