@@ -411,12 +411,10 @@ class Pipeline:
     def _refine(self, result: RunResult) -> None:
         if self.c.map is None or self.c.renderer is None or not result.keyframes:
             return
-        start = time.perf_counter()
         with _timed(result, "refine"):
             figures = self.c.map.refine(result.posed_keyframes(), self.c.renderer)
-        if figures:
-            log.info("final refinement done in %.0f s", time.perf_counter() - start)
         if figures:  # the last mapping step's figures stay; the refinement's come beside them
+            log.info("final refinement done in %.0f s", result.stage_s["refine"])
             last = result.map_stats[-1] if result.map_stats else {"keyframe": len(result.keyframes) - 1}
             result.map_stats.append({**last, **self.c.map.stats(), **{f"refine_{k}": v for k, v in figures.items()}})
 

@@ -138,15 +138,13 @@ class RerunLogger(Callback):
 
     def on_metrics(self, metrics: dict) -> None:
         """The final map, once the run has written it."""
-        if self.rec is None or self.dir is None or not (self.dir / "map.ply").is_file() or not self.max_map_points:
+        if self.rec is None or self.dir is None or not self.max_map_points:
             return
-        from giga.mapping.ply import load_ply
+        from giga.export.run_views import map_points
 
-        gaussians = load_ply(str(self.dir / "map.ply"))
-        keep = np.argsort(-gaussians.opacities.numpy(), kind="stable")[:self.max_map_points]
-        colours = (gaussians.colors.numpy()[keep] * 255).round().astype(np.uint8)
-        self.rec.log("world/map", self._rr.Points3D(gaussians.means.numpy()[keep], colors=colours,
-                                                    radii=self._rr.Radius.ui_points(1.5)))
+        xyz, rgb = map_points(self.dir, self.max_map_points)  # none without map.ply
+        if len(xyz):
+            self.rec.log("world/map", self._rr.Points3D(xyz, colors=rgb, radii=self._rr.Radius.ui_points(1.5)))
 
     def on_run_end(self, result) -> None:
         if self.rec is not None and len(result.keyframes):

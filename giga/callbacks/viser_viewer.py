@@ -41,7 +41,7 @@ class _State:
     keyframe_poses: dict[int, np.ndarray] = field(default_factory=dict)  # id -> world_T_cam, current
     keyframe_images: dict[int, np.ndarray] = field(default_factory=dict)  # the newest ones, for frustums
     keyframe_intrinsics: dict[int, object] = field(default_factory=dict)
-    frames: list[tuple[int, np.ndarray]] = field(default_factory=list)  # (keyframe id, ref_T_cam) per frame
+    current: np.ndarray | None = None  # the newest frame's world_T_cam, as tracked
     truth: dict[int, np.ndarray] = field(default_factory=dict)  # keyframe id -> its true world_T_cam, when known
     loops: list[tuple[int, int]] = field(default_factory=list)
     poses_moved: bool = False
@@ -73,7 +73,7 @@ class ViserViewer(Callback):
         self._final_drawn = False  # the final map replaced the live one
         self._framed_extent = 0.0  # the size of the path the initial view was set for
         self._shown: dict[int, bool] = {}  # keyframe frustums in the scene: id -> shown with its image
-        self._start = time.perf_counter()
+        self._start, self._first = time.perf_counter(), 0
         self._draws, self._draw_cpu_s = 0, 0.0  # what drawing cost (its thread's CPU time), logged at close
 
     @property
@@ -88,7 +88,7 @@ class ViserViewer(Callback):
                      "frame": None, "render": None}
         log.info("viewer: %s", self.url)
         print(f"giga: viewer at {self.url}", flush=True)
-        self._start = time.perf_counter()
+        self._start, self._first = time.perf_counter(), len(result.frames)  # a resumed run's rate: this process's
         self._thread = threading.Thread(target=self._loop, name="giga-viewer", daemon=True)
         self._thread.start()
 
@@ -109,11 +109,11 @@ class ViserViewer(Callback):
     def on_frame(self, result, record) -> None:
         with self._lock:
             s = self._state
-            s.frames.append((record.keyframe_id, np.array(record.ref_T_cam, np.float64)))
-            n = len(s.frames)
+            s.current = result.keyframes.pose(record.keyframe_id) @ record.ref_T_cam
+            n = len(result.frames)
             s.figures = {"frames": n, "keyframes": len(result.keyframes), "loops": len(result.loops),
                          "lost": s.figures.get("lost", 0) + int(record.tracking_lost),
-                         "frames/s": n / max(time.perf_counter() - self._start, 1e-9)}
+                         "frames/s": (n - self._first) / max(time.perf_counter() - self._start, 1e-9)}
 
     def on_pose_updates(self, result, updates) -> None:
         with self._lock:
@@ -174,10 +174,10 @@ class ViserViewer(Callback):
     def _draw(self) -> None:
         with self._lock:
             s = self._state
-            if not s.frames:  # a keyframe is noted before its frame: draw both together
+            if s.current is None:  # a keyframe is noted before its frame: draw both together
                 return
-            poses = dict(s.keyframe_poses)
-            frames, truth, loops = list(s.frames), dict(s.truth), list(s.loops)
+            poses, current = dict(s.keyframe_poses), s.current
+            truth, loops = dict(s.truth), list(s.loops)
             moved, figures, final = s.poses_moved, dict(s.figures), s.final
             images, intrinsics = dict(s.keyframe_images), dict(s.keyframe_intrinsics)
             s.poses_moved = False
@@ -195,8 +195,6 @@ class ViserViewer(Callback):
             self._frustum(f"/keyframes/{kf:06d}", poses[kf], intrinsics[kf], with_images.get(kf), scale)
         for kf in [k for k, with_image in self._shown.items() if with_image and k not in with_images]:
             self._frustum(f"/keyframes/{kf:06d}", poses[kf], intrinsics[kf], None, scale)  # its image aged out
-        kf_id, ref_T_cam = frames[-1]
-        current = poses[kf_id] @ ref_T_cam
         K = intrinsics[max(intrinsics)]
         scene.add_camera_frustum("/camera", fov=_fov(K), aspect=K.width / K.height, scale=1.5 * scale,
                                  color=CURRENT, wxyz=_wxyz(current), position=current[:3, 3])
@@ -260,13 +258,14 @@ class ViserViewer(Callback):
     def _splats(self, name: str, gaussians) -> None:
         if not len(gaussians) or not self.max_splats:
             return
-        opacity = gaussians.opacities.detach().cpu().numpy()
-        keep = np.argsort(-opacity, kind="stable")[:self.max_splats]
+        from giga.export.run_views import most_opaque
+
+        keep = most_opaque(gaussians, self.max_splats)
         g = {k: getattr(gaussians, k).detach().cpu().numpy()[keep].astype(np.float32)
-             for k in ("means", "quats", "scales", "colors")}
+             for k in ("means", "quats", "scales", "colors", "opacities")}
         covariances = _covariances(g["quats"], g["scales"])
         self.server.scene.add_gaussian_splats(name, centers=g["means"], covariances=covariances,
-                                              rgbs=np.clip(g["colors"], 0, 1), opacities=opacity[keep, None])
+                                              rgbs=np.clip(g["colors"], 0, 1), opacities=g["opacities"][:, None])
 
     def _image(self, key: str, image: np.ndarray) -> None:
         if self._gui[key] is None:

@@ -25,6 +25,8 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
+from giga.cli.overrides import override_key, override_problem
+
 log = logging.getLogger("giga")
 
 EXIT_CODES = {"completed": 0, "failed": 1, "bad_input": 2, "degraded": 3, "interrupted": 130}
@@ -355,7 +357,6 @@ def main() -> None:
     sleeping_openmp_threads()
     import hydra
 
-    from giga.cli.overrides import override_problem
     from giga.plugins.search_path import register_search_path
 
     register_search_path()
@@ -387,7 +388,7 @@ def _resumed_args(args: list[str]) -> list[str]:
     from giga.checkpoint import CHECKPOINT
     from giga.errors import ConfigError
 
-    given = [a for a in args if _key(a) == "resume"]
+    given = [a for a in args if override_key(a) == "resume"]
     if not given:
         return args
     run_dir = Path(given[-1].partition("=")[2])
@@ -407,12 +408,8 @@ def _resumed_args(args: list[str]) -> list[str]:
         raise ConfigError(f"cannot read the run's command line from {overrides} ({e}): start a new run") from None
     if not isinstance(saved, list) or not all(isinstance(o, str) for o in saved):
         raise ConfigError(f"{overrides} is not a list of overrides: start a new run")
-    kept = [o for o in saved if _key(o) not in ("resume", "hydra.run.dir")]
+    kept = [o for o in saved if override_key(o) not in ("resume", "hydra.run.dir")]
     return [*kept, f"hydra.run.dir={run_dir}", f"resume={run_dir}"]
-
-
-def _key(arg: str) -> str:
-    return arg.partition("=")[0].lstrip("+~")
 
 
 def _run_dir_problem(args: list[str]) -> str | None:
@@ -433,7 +430,7 @@ def _run_dir_problem(args: list[str]) -> str | None:
         except OSError as e:
             return f"{key}={value}: cannot create {folder} ({e.strerror or e}): give a writable folder"
         if key == "hydra.run.dir" and literal == value and "-m" not in args and "--multirun" not in args:
-            return run_dir_problem(folder, resuming=any(_key(a) == "resume" for a in args))
+            return run_dir_problem(folder, resuming=any(override_key(a) == "resume" for a in args))
     return None
 
 

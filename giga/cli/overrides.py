@@ -22,9 +22,9 @@ def override_problem(args: list[str]) -> str | None:
 
     if any(a.partition("=")[0] in SKIPPED for a in args):
         return None
-    overrides = [a for a in args if "=" in a and not a.startswith("-") and not _key(a).startswith("hydra.")]
+    overrides = [a for a in args if "=" in a and not a.startswith("-") and not override_key(a).startswith("hydra.")]
     try:
-        _compose(overrides)
+        compose(overrides)
     except MissingConfigException as exc:
         return _missing_option(str(exc))
     except ConfigCompositionException as exc:
@@ -34,7 +34,8 @@ def override_problem(args: list[str]) -> str | None:
     return None
 
 
-def _compose(overrides: list[str]):
+def compose(overrides: list[str]):
+    """giga's config as ``giga <overrides>`` composes it (Hydra's global state left clear)."""
     from hydra import compose, initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
@@ -65,7 +66,7 @@ def _unknown_key(message: str, overrides: list[str]) -> str:
     parent, _, leaf = key.rpartition(".")
     from omegaconf import OmegaConf
 
-    cfg = _compose([o for o in overrides if _key(o) != key])
+    cfg = compose([o for o in overrides if override_key(o) != key])
     node = OmegaConf.select(cfg, parent) if parent else cfg
     names = [str(k) for k in node.keys()] if hasattr(node, "keys") else []
     known = [f"{parent}.{n}" if parent else n for n in difflib.get_close_matches(leaf, names, SUGGESTIONS)]
@@ -77,5 +78,6 @@ def _did_you_mean(close: list[str]) -> str:
     return f" (did you mean {' or '.join(close)}?)" if close else ""
 
 
-def _key(arg: str) -> str:
+def override_key(arg: str) -> str:
+    """The key an override sets: ``+tracker.x=1`` -> ``tracker.x``."""
     return arg.partition("=")[0].lstrip("+~")

@@ -102,10 +102,15 @@ def map_points(run_dir: str | Path, max_points: int) -> tuple[np.ndarray, np.nda
     if not path.is_file():
         return np.zeros((0, 3)), np.zeros((0, 3), np.uint8)
     gaussians = load_splats(path)
-    keep = np.argsort(-gaussians.opacities.numpy(), kind="stable")[:max_points]
+    keep = most_opaque(gaussians, max_points)
     xyz = gaussians.means.numpy()[keep].astype(np.float64)
     rgb = np.clip(np.round(gaussians.colors.numpy()[keep] * 255), 0, 255).astype(np.uint8)
     return xyz, rgb
+
+
+def most_opaque(gaussians, n: int) -> np.ndarray:
+    """Indices of the ``n`` most opaque of ``gaussians`` (all of them when fewer), most opaque first."""
+    return np.argsort(-gaussians.opacities.detach().cpu().numpy(), kind="stable")[:n]
 
 
 def load_splats(path: Path):

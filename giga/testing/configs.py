@@ -6,9 +6,6 @@ from omegaconf import DictConfig
 
 
 def composed(*overrides: str) -> DictConfig:
-    from hydra import compose, initialize_config_module
-    from hydra.core.global_hydra import GlobalHydra
+    from giga.cli.overrides import compose
 
-    GlobalHydra.instance().clear()
-    with initialize_config_module("giga.conf", version_base="1.3"):
-        return compose("giga", overrides=list(overrides))
+    return compose(list(overrides))
