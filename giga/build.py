@@ -16,10 +16,10 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from giga.config_types import check_setting_types
 from giga.errors import ComponentUnavailable, ConfigError
 from giga.interfaces import INTERFACES
 from giga.pipeline import Components
+from giga.settings import check_setting_types
 
 log = logging.getLogger("giga")
 

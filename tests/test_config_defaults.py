@@ -7,6 +7,7 @@ are departures on purpose and are not compared; experiments are not components.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import inspect
 import math
@@ -60,6 +61,33 @@ def same(yaml_value, default) -> bool:
     return type(yaml_value) is type(default) and yaml_value == default or (yaml_value is None and default is None)
 
 
+def disagreements(raw: dict, params: dict, owner: str, option: str) -> list[str]:
+    """Each YAML value against its default; a group (a dataclass default) key by key against its fields."""
+    problems = []
+    for key, value in raw.items():
+        if key in ("_target_", "defaults") or (option, key) in POLICY:
+            continue
+        if key not in params:
+            problems.append(f"{key}: not a parameter of {owner}")
+            continue
+        default = params[key].default
+        if dataclasses.is_dataclass(default) and isinstance(value, dict):
+            fields = {f.name: _Field(getattr(default, f.name)) for f in dataclasses.fields(default)}
+            problems += [f"{key}.{p}" for p in disagreements(value, fields, type(default).__name__, option)]
+            continue
+        interpolated = isinstance(value, str) and value.startswith("${")
+        if default is not inspect.Parameter.empty and not interpolated and not same(value, default):
+            problems.append(f"{key}: YAML {value!r}, {owner} {default!r}")
+    return problems
+
+
+class _Field:
+    """A dataclass field's default, as ``inspect.Parameter`` holds one."""
+
+    def __init__(self, default):
+        self.default = default
+
+
 @pytest.mark.parametrize("path", base_options(), ids=lambda p: p.relative_to(CONF).with_suffix("").as_posix())
 def test_every_yaml_value_is_its_class_default(path):
     option = path.relative_to(CONF).with_suffix("").as_posix()
@@ -69,21 +97,24 @@ def test_every_yaml_value_is_its_class_default(path):
         cls = getattr(importlib.import_module(module), name)
     except ImportError as exc:  # an optional dependency (gtsam, unidepth): nothing to compare against
         pytest.skip(f"{raw['_target_']} does not import here: {exc}")
-    params = parameters(cls)
-    problems = []
-    for key, value in raw.items():
-        if key in ("_target_", "defaults") or (option, key) in POLICY:
-            continue
-        if key not in params:
-            problems.append(f"{key}: not a parameter of {name}")
-            continue
-        default = params[key].default
-        interpolated = isinstance(value, str) and value.startswith("${")
-        if default is not inspect.Parameter.empty and not interpolated and not same(value, default):
-            problems.append(f"{key}: YAML {value!r}, {name} {default!r}")
+    problems = disagreements(raw, parameters(cls), name, option)
     assert problems == [], f"{option}: " + "; ".join(problems)
 
 
 def test_policy_keys_exist():
     for option, key in POLICY:
         assert key in OmegaConf.load(CONF / f"{option}.yaml"), (option, key)
+
+
+MAX_SETTINGS = 15  # more, and a component's settings want groups of their own
+
+
+@pytest.mark.parametrize("path", base_options(), ids=lambda p: p.relative_to(CONF).with_suffix("").as_posix())
+def test_no_component_takes_more_than_a_handful_of_settings_at_its_top_level(path):
+    raw = OmegaConf.to_container(OmegaConf.load(path), resolve=False)
+    module, _, name = raw["_target_"].rpartition(".")
+    try:
+        cls = getattr(importlib.import_module(module), name)
+    except ImportError as exc:
+        pytest.skip(f"{raw['_target_']} does not import here: {exc}")
+    assert len(parameters(cls)) <= MAX_SETTINGS, sorted(parameters(cls))

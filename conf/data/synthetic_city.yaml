@@ -8,9 +8,10 @@ step_m: 1.0             # metres driven per frame
 start: 0                # frame selection, as every dataset
 end: null
 stride: 1
-blocks_x: 4             # blocks of the grid across x and along z (at least 1 each)
-blocks_z: 4
-street_spacing: 72.0    # metres between the centre lines of parallel streets (at least 30)
+grid:
+  blocks_x: 4           # blocks of the grid across x and along z (at least 1 each)
+  blocks_z: 4
+  street_spacing: 72.0  # metres between the centre lines of parallel streets (at least 30)
 building_height: 1.0    # scale of the facades' heights
 red_lights: 0.25        # share of the intersections reached where the car waits at a red light
 red_light_frames: 30    # frames it waits there (0: no red lights)

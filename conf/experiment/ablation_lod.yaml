@@ -23,7 +23,8 @@ data:
   block_aspect: 40.0     # a long thin block: the car sees far down each straight
 
 map:
-  coverage_alpha: 0.0    # the paper's insertion: the 1-level map must pay for what it keeps
+  insertion:
+    coverage_alpha: 0.0  # the paper's insertion: the 1-level map must pay for what it keeps
   iterations: 1
   render_width: 320
   refine_iterations: 0
@@ -39,4 +40,4 @@ hydra:
   mode: MULTIRUN
   sweeper:
     params:
-      map.levels: 5,1
+      map.lod.levels: 5,1

@@ -4,10 +4,12 @@ _target_: giga.loop.dbow.DBoWLoopDetector
 vocabulary: null          # a .npz from `giga-vocab`; null: giga's own, trained from its synthetic street and cached
 vocabulary_k: 10          # built-in vocabulary: branching factor of the tree (DBoW2's usual 10)
 vocabulary_depth: 4       # built-in vocabulary: levels (10^4 words at most; trained in seconds)
-n_features: 500           # ORB features per keyframe (authors: 500)
-image_scale: 0.5          # ORB on half-size images (authors) ...
-min_width: 480            # ... but not below this width: small images keep enough features
-n_levels: 3               # ORB pyramid levels (OpenCV's default 8: fewer pairs verify and the worst accepted
+orb:                      # ORB features of a keyframe, for its words and its verification
+  n_features: 500         # per keyframe (authors: 500)
+  scale: 0.5              # on half-size images (authors) ...
+  min_width: 480          # ... but not below this width: small images keep enough features
+  fast_threshold: 20
+  n_levels: 3             # pyramid levels (OpenCV's default 8: fewer pairs verify and the worst accepted
                           # pose is twice as far off, docs/benchmarks.md "Loop verification")
 top_k: 4                  # best database entries kept per query (authors: top-4)
 min_gap: 50               # a match is at least this many keyframes older than the query (authors: 50)
@@ -19,10 +21,13 @@ consecutive_hits: 1       # a candidate must be found by this many consecutive q
                           # by the geometric check (inliers, ratio), not by this gate
 consistency_radius: 3     # ... each within this many keyframes of the previous one's match
 nms_radius: 25            # no second loop within this many keyframes of an accepted one, at both ends (authors: 25)
-match_ratio: 0.8          # verification: Lowe ratio of the ORB matches
-min_inliers: 30           # verification: fewer PnP / essential-matrix inliers reject the candidate
-min_inlier_ratio: 0.3     # verification: and so does an inlier fraction below this
-ransac_threshold_px: 2.0  # verification: RANSAC reprojection threshold, full-resolution pixels
-max_depth_m: 50.0         # verification: depth beyond this is not used for PnP (far depth is noisy)
-max_rotation_std_deg: 0.15 # verification: reject a PnP pose whose 1-sigma rotation exceeds this (ill-determined)
+verify:                   # the geometric check of a candidate
+  match_ratio: 0.8        # Lowe ratio of the ORB matches
+  min_inliers: 30         # fewer PnP / essential-matrix inliers reject the candidate
+  min_inlier_ratio: 0.3   # and so does an inlier fraction below this
+  ransac_threshold_px: 2.0  # RANSAC reprojection threshold, full-resolution pixels
+  ransac_iterations: 1000
+  max_depth_m: 50.0       # depth beyond this is not used for PnP (far depth is noisy)
+  max_rotation_std_deg: 0.15  # reject a PnP pose whose 1-sigma rotation exceeds this (ill-determined)
+  edge_depth_ratio: 0.05  # keypoints whose 3x3 depth spans more than this (relative) are on an edge: not used
 asynchronous: true        # detect on a background thread; false: in the caller (deterministic, for tests)

@@ -7,7 +7,8 @@ defaults:
   - _self_
 
 iterations: 2          # steps per keyframe over the window (paper: 100; 3 costs a third more mapping time)
-coverage_alpha: 0.5    # add points only where the map renders alpha < 0.5 (or too far behind them)
+insertion:
+  coverage_alpha: 0.5  # add points only where the map renders alpha < 0.5 (or too far behind them)
 threads: null          # every core: with OpenMP's idle threads sleeping (giga sets OMP_WAIT_POLICY=PASSIVE) a
                        # second thread helps alone and beside another job
 refine_iterations: 150 # final colour refinement (its cost and gain: docs/benchmarks.md, "Foundation")

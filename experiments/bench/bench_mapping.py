@@ -2,8 +2,8 @@
 
 Keyframes every 4th frame of the embedded street at 480x144 with GT poses and depth are inserted and
 optimised one after another, as the pipeline does (each keyframe, then a step over the window of the
-last 6). Two maps in the same run: the paper's insertion (every new voxel, `coverage_alpha=0`) and
-the CPU preset's (`coverage_alpha=0.5`: only where the map does not draw yet). Both decode only
+last 6). Two maps in the same run: the paper's insertion (every new voxel, `insertion.coverage_alpha=0`) and
+the CPU preset's (`insertion.coverage_alpha=0.5`: only where the map does not draw yet). Both decode only
 Gaussians with opacity >= 1/255 (exact: weaker ones change no pixel). Printed: seconds per step
 (one step = decode, render, loss and backward of every window view, and the Adam step), Gaussians
 per view, PSNR of the last window, and the ratios.
@@ -57,9 +57,8 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     kfs = keyframes_from(synthetic_frames(args.frames, 480, 144), step=args.every)
     renderer = CpuRenderer()
-    common = dict(sky_distance=1000.0)
-    paper = measure(kfs, renderer, args.steps, args.repeat, coverage_alpha=0.0, **common)
-    preset = measure(kfs, renderer, args.steps, args.repeat, coverage_alpha=0.5, **common)
+    paper = measure(kfs, renderer, args.steps, args.repeat, insertion={"sky_distance": 1000.0, "coverage_alpha": 0.0})
+    preset = measure(kfs, renderer, args.steps, args.repeat, insertion={"sky_distance": 1000.0, "coverage_alpha": 0.5})
     report("bench_mapping", {
         "keyframes": len(kfs), "threads": args.threads, "load_average": os.getloadavg()[0],
         "paper_insertion": paper, "cpu_preset_insertion": preset,

@@ -63,7 +63,7 @@ def scenarios(skip_disk: bool):
 
 
 def figures(name, make_features, frames, extra, window_size=None) -> dict:
-    kw = {} if window_size is None else {"window_size": window_size}
+    kw = {} if window_size is None else {"window": {"size": window_size}}
     run = run_tracker(DFVOTracker(make_features(), **kw), frames)
     out = {"frames": len(frames), "ate_m": round(run.ate(), 4), "n_lost": int(run.lost.sum()),
            "n_predicted": int(run.predicted.sum()), "all_finite": run.all_finite(),

@@ -10,7 +10,6 @@ without the pose-uncertainty gate (``max_rotation_std_deg``) and the depth-edge 
 from __future__ import annotations
 
 import argparse
-from dataclasses import replace
 
 import numpy as np
 
@@ -42,8 +41,8 @@ def main() -> None:
         kfs = keyframes_from(list(SyntheticStreet(n_frames=n)))
         pairs = [(q, m) for q in range(int(0.8 * n), n, args.every) for m in range(args.early)]
         for name, (levels, gate, ratio) in VARIANTS.items():
-            detector = DBoWLoopDetector(asynchronous=False, n_levels=levels, max_rotation_std_deg=gate)
-            detector.verify_settings = replace(detector.verify_settings, edge_depth_ratio=ratio)
+            detector = DBoWLoopDetector(asynchronous=False, orb={"n_levels": levels},
+                                        verify={"max_rotation_std_deg": gate, "edge_depth_ratio": ratio})
             errors = []
             for q, m in pairs:
                 result = detector.verify_pair(kfs[q], kfs[m])

@@ -2,8 +2,8 @@
 
 The synthetic street (``giga.data.synthetic``) is one lap of one block; long-run benchmarks need
 more: memory and time per frame over tens of thousands of frames, kill-and-resume, loop closure at
-scale with revisits in both directions. This drive goes through a grid of ``blocks_x`` x
-``blocks_z`` blocks (``giga.data.city_layout``), turning left and right at random at intersections,
+scale with revisits in both directions. This drive goes through a grid of ``grid.blocks_x`` x
+``grid.blocks_z`` blocks (``giga.data.city_layout``), turning left and right at random at intersections,
 for ``n_frames`` frames of ``step_m`` at 10 Hz; the route grows as long as the frames need. It keeps
 to the right lane, so a street driven the other way is seen from the other lane. At a share
 ``red_lights`` of the intersections it reaches, chosen by seed, the car waits ``red_light_frames``
@@ -16,15 +16,27 @@ precomputed but the route and the poses.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from giga.data.city_layout import MIN_SPACING, StreetGrid, centred_grid, walk
 from giga.data.synthetic import RenderedSequence, driven_distances
 from giga.data.synthetic_scene import Path, Scene, noise_textures, scaled
 from giga.errors import DatasetError
+from giga.settings import settings
 
 WEAVE_PERIODS = (53.0, 19.0, 41.0, 17.0)  # metres driven per period of the weave and of the yaw wobble
 NEAR = 50.0  # metres: the first pass of the caster; nearer rows of facades hide most of the city
+
+
+@dataclass(frozen=True)
+class CityGrid:
+    """The city's blocks (``data.grid``)."""
+
+    blocks_x: int = 4  # blocks of the grid across x and along z (at least 1 each)
+    blocks_z: int = 4
+    street_spacing: float = 72.0  # metres between the centre lines of parallel streets (at least 30)
 
 
 class City(Scene):
@@ -97,17 +109,18 @@ class SyntheticCity(RenderedSequence):
 
     def __init__(self, n_frames: int = 3000, width: int = 480, height: int = 144, seed: int = 0,
                  step_m: float = 1.0, start: int = 0, end: int | None = None, stride: int = 1,
-                 blocks_x: int = 4, blocks_z: int = 4, street_spacing: float = 72.0, building_height: float = 1.0,
+                 grid: CityGrid = CityGrid(), building_height: float = 1.0,
                  red_lights: float = 0.25, red_light_frames: int = 30, stops: list | None = None,
                  speeds: list | None = None):
         _check(n_frames >= 2, "n_frames", "must be >= 2", n_frames)
         _check(width >= 16 and height >= 16, "width, data.height", "must both be >= 16", f"{width}x{height}")
         _check(step_m > 0, "step_m", "must be > 0 metres per frame", step_m)
-        _check(blocks_x >= 1 and blocks_z >= 1, "blocks_x, data.blocks_z", "must both be >= 1 (blocks of the grid)",
-               f"{blocks_x}, {blocks_z}")
-        _check(street_spacing >= MIN_SPACING, "street_spacing",
+        blocks = settings(CityGrid, grid, "data.grid")
+        _check(blocks.blocks_x >= 1 and blocks.blocks_z >= 1, "grid.blocks_x, data.grid.blocks_z",
+               "must both be >= 1 (blocks of the grid)", f"{blocks.blocks_x}, {blocks.blocks_z}")
+        _check(blocks.street_spacing >= MIN_SPACING, "grid.street_spacing",
                f"must be >= {MIN_SPACING:g} metres, or the blocks hold no buildings and the turns do not fit",
-               street_spacing)
+               blocks.street_spacing)
         _check(building_height > 0, "building_height", "must be > 0", building_height)
         _check(0 <= red_lights <= 1, "red_lights", "must be a share of the intersections in [0, 1]", red_lights)
         _check(red_light_frames >= 0, "red_light_frames", "must be >= 0 frames", red_light_frames)
@@ -115,7 +128,8 @@ class SyntheticCity(RenderedSequence):
         speeds = speeds or []
         user_stops = list(stops or [])
         distances = driven_distances(self.n_frames, self.step_m, user_stops, speeds)  # [N] metres
-        grid, first = centred_grid(int(blocks_x), int(blocks_z), float(street_spacing))
+        street_spacing = float(blocks.street_spacing)
+        grid, first = centred_grid(int(blocks.blocks_x), int(blocks.blocks_z), street_spacing)
         # a red light only holds the car back: the route need not reach beyond the distance without them
         route = walk(grid, first, float(distances[-1]) + street_spacing, np.random.default_rng([seed, 1]))
         red = np.random.default_rng([seed, 2]).random(len(route.junctions)) < red_lights

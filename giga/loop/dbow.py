@@ -28,6 +28,7 @@ from giga.loop.nms import suppressed
 from giga.loop.structure import LoopView, keyframe_structure
 from giga.loop.verify import Verification, VerifySettings, verify
 from giga.loop.vocabulary import BowVector, Vocabulary, l1_score
+from giga.settings import settings
 from giga.types import Keyframe, LoopCandidate
 from giga.worker import BackgroundWorker
 
@@ -55,12 +56,9 @@ class DBoWLoopDetector(LoopDetector, Stateful):
     TRANSIENT = ("_worker", "index")  # its uncollected results are saved (state_dict); the index is the entries'
 
     def __init__(self, vocabulary: str | None = None, vocabulary_k: int = 10, vocabulary_depth: int = 4,
-                 n_features: int = 500, image_scale: float = 0.5, min_width: int = 480, n_levels: int = 3,
-                 top_k: int = 4, min_gap: int = 50, min_score: float = 0.034, min_relative_score: float = 0.8,
-                 consecutive_hits: int = 1, consistency_radius: int = 3, nms_radius: int = 25,
-                 match_ratio: float = 0.8, min_inliers: int = 30, min_inlier_ratio: float = 0.3,
-                 ransac_threshold_px: float = 2.0, max_depth_m: float = 50.0, max_rotation_std_deg: float = 0.15,
-                 asynchronous: bool = True):
+                 orb: OrbSettings = OrbSettings(), top_k: int = 4, min_gap: int = 50, min_score: float = 0.034,
+                 min_relative_score: float = 0.8, consecutive_hits: int = 1, consistency_radius: int = 3,
+                 nms_radius: int = 25, verify: VerifySettings = VerifySettings(), asynchronous: bool = True):
         _check(top_k >= 1, "top_k", f"must be >= 1, got {top_k}")
         _check(min_gap >= 1, "min_gap", f"must be >= 1 keyframe, got {min_gap}")
         _check(consecutive_hits >= 1, "consecutive_hits", f"must be >= 1, got {consecutive_hits}")
@@ -68,13 +66,8 @@ class DBoWLoopDetector(LoopDetector, Stateful):
                "nms_radius and consistency_radius must be >= 0")
         _check(0 <= min_score <= 1 and min_relative_score >= 0, "min_score",
                "min_score must be in [0, 1] and min_relative_score >= 0")
-        try:
-            self.orb = OrbSettings(n_features=n_features, scale=image_scale, min_width=min_width, n_levels=n_levels)
-            self.verify_settings = VerifySettings(match_ratio, min_inliers, min_inlier_ratio, ransac_threshold_px,
-                                                  max_depth_m=max_depth_m, max_rotation_std_deg=max_rotation_std_deg,
-                                                  orb=self.orb)
-        except ValueError as exc:
-            raise ConfigError(f"loop: {exc}") from None
+        self.orb = settings(OrbSettings, orb, "loop.orb")
+        self.verify_settings = settings(VerifySettings, verify, "loop.verify")
         if vocabulary:
             self.vocabulary = Vocabulary.load(vocabulary)
         else:
@@ -175,7 +168,7 @@ class DBoWLoopDetector(LoopDetector, Stateful):
     def _loop_view(self, kf: Keyframe, features: KeyframeFeatures) -> LoopView:
         s = self.verify_settings
         return LoopView(kf.frame.intrinsics, features,
-                        keyframe_structure(kf, features, s.orb, s.max_depth_m, s.edge_depth_ratio))
+                        keyframe_structure(kf, features, self.orb, s.max_depth_m, s.edge_depth_ratio))
 
     def _verify(self, query: _Entry, match: _Entry) -> Verification:
         return verify(query.view, match.view, self.verify_settings, baseline=self._spacing(match.id))

@@ -16,7 +16,9 @@ import numpy as np
 
 @dataclass(frozen=True)
 class OrbSettings:
-    n_features: int = 500
+    """ORB features of a keyframe, for its words and its verification (``loop.orb``)."""
+
+    n_features: int = 500  # per keyframe (authors: 500)
     scale: float = 0.5  # images are resized by this factor ...
     min_width: int = 480  # ... but never below this width (nor enlarged)
     fast_threshold: int = 20

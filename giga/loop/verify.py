@@ -31,7 +31,7 @@ import cv2
 import numpy as np
 
 from giga.geometry import hat, inverse, make_pose
-from giga.loop.features import KeyframeFeatures, OrbSettings
+from giga.loop.features import KeyframeFeatures
 from giga.loop.structure import EDGE_DEPTH_RATIO, LoopView, Structure
 from giga.tracking.features.opencv import hamming, ratio_mutual_matches
 
@@ -40,6 +40,8 @@ MIN_SCALE_POINTS = 5
 
 @dataclass(frozen=True)
 class VerifySettings:
+    """The geometric check of a loop candidate (``loop.verify``)."""
+
     match_ratio: float = 0.8  # Lowe ratio on Hamming distances
     min_inliers: int = 30
     min_inlier_ratio: float = 0.3  # of the matches the model was fitted to
@@ -48,7 +50,6 @@ class VerifySettings:
     max_depth_m: float = 50.0  # depth-map points farther than this are not used (noisy)
     max_rotation_std_deg: float = 0.15  # the PnP pose's 1-sigma rotation (its worst direction) must be below this
     edge_depth_ratio: float = EDGE_DEPTH_RATIO  # keypoints whose 3x3 depth spans more than this are not used
-    orb: OrbSettings = OrbSettings()  # how landmarks are described
 
     def __post_init__(self) -> None:
         if (self.min_inliers < 6 or not 0 <= self.min_inlier_ratio <= 1 or self.ransac_threshold_px <= 0

@@ -14,9 +14,21 @@ of steps must correct; the MLP learns view- and appearance-dependent changes on 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import torch
 from torch import nn
+
+
+@dataclass(frozen=True)
+class DecoderSettings:
+    """An anchor's size and the decoder's (``map.decoder``)."""
+
+    n_offsets: int = 24  # Gaussians per anchor
+    feature_dim: int = 32
+    appearance_dim: int = 64  # per-keyframe appearance embedding (grows with the sequence)
+    hidden_dim: int = 32  # width of the decoder MLPs
+    initial_opacity: float = 0.5  # the reference's 0.1 starts its stacked offsets faint; giga's start on pixels
 
 
 def _mlp(n_in: int, hidden: int, n_out: int, final: nn.Module | None) -> nn.Sequential:

@@ -29,6 +29,21 @@ from giga.mapping.views import render_intrinsics, resize_depth
 from giga.types import Intrinsics, Keyframe
 
 
+@dataclass(frozen=True)
+class Insertion:
+    """Where a keyframe adds to the map (``map.insertion``)."""
+
+    pixel_subsample: int = 26  # new anchors from 1 in this many valid depth pixels
+    coverage_alpha: float = 0.0  # > 0: only where the map renders thinner than this (0: every new voxel, the paper)
+    fill_landmarks: bool = True  # depth=none: draw from a depth map interpolated between the tracker's landmarks
+    sky_distance: float = 1000.0  # metres: invalid pixels of a dense depth map (the synthetic sky) this far; 0: off
+
+    def __post_init__(self) -> None:
+        if self.pixel_subsample < 1 or not 0 <= self.coverage_alpha <= 1 or self.sky_distance < 0:
+            raise ValueError(f"pixel_subsample >= 1, 0 <= coverage_alpha <= 1 and sky_distance >= 0 are required, "
+                             f"got {self.pixel_subsample}, {self.coverage_alpha}, {self.sky_distance}")
+
+
 class BadDepthWarning(UserWarning):
     """A keyframe's depth or landmarks could not be used; the map did not grow from it."""
 

@@ -12,6 +12,7 @@ Gaussians can follow the rotation and scale exactly.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -30,9 +31,22 @@ from giga.mapping.params import ParamSet
 from giga.mapping.ply import load_ply, save_ply
 from giga.mapping.views import View, ViewCache
 from giga.render.quaternions import quat_multiply
+from giga.settings import settings
 from giga.types import Camera, Gaussians, Keyframe, PoseUpdates
 
 __all__ = ["GaussianMap", "load_ply"]
+
+
+@dataclass(frozen=True)
+class GaussianLearningRates:
+    """Adam's learning rate per parameter group (``map.lr``; MonoGS's)."""
+
+    means: float = 0.0016
+    color: float = 0.0075
+    opacity: float = 0.02
+    scaling: float = 0.007
+    rotation: float = 0.002
+    exposure: float = 0.001  # per-keyframe exposure (log gain, bias), the first keyframe's fixed
 
 
 class GaussianMap(MapRepresentation, Stateful):
@@ -47,17 +61,8 @@ class GaussianMap(MapRepresentation, Stateful):
         pixel_subsample: int = 26,
         initial_opacity: float = 0.5,
         iterations: int = 100,
-        lambda_l1: float = 0.95,
-        lambda_dssim: float = 0.0,
-        lambda_depth: float = 0.05,
-        lambda_iso: float = 10.0,
-        lambda_smooth: float = 0.0,
-        lr_means: float = 0.0016,
-        lr_color: float = 0.0075,
-        lr_opacity: float = 0.02,
-        lr_scaling: float = 0.007,
-        lr_rotation: float = 0.002,
-        lr_exposure: float = 0.001,
+        loss: LossWeights = LossWeights(),
+        lr: GaussianLearningRates = GaussianLearningRates(),
         update_batch: int = 1 << 16,
         device: str = "auto",
         seed: int = 0,
@@ -70,13 +75,13 @@ class GaussianMap(MapRepresentation, Stateful):
         self.render_width, self.pixel_subsample = int(render_width), int(pixel_subsample)
         self.initial_opacity, self.iterations = float(initial_opacity), int(iterations)
         self.update_batch, self.seed = int(update_batch), int(seed)
-        self.weights = LossWeights(lambda_l1, lambda_dssim, lambda_depth, lambda_iso, lambda_smooth)
+        self.weights, lr = settings(LossWeights, loss, "map.loss"), settings(GaussianLearningRates, lr, "map.lr")
         self.params = ParamSet()
         f32 = dict(dtype=torch.float32, device=self.device)
-        for name, width, lr in (("means", 3, lr_means), ("log_scales", 3, lr_scaling), ("quats", 4, lr_rotation),
-                                ("opacity", 1, lr_opacity), ("color", 3, lr_color)):
-            self.params.add(name, torch.zeros(0, width, **f32), lr, "gaussian")
-        self.keyframes = KeyframeRows(self.params, {"exposure": (2, lr_exposure)}, self.device)
+        for name, width, rate in (("means", 3, lr.means), ("log_scales", 3, lr.scaling), ("quats", 4, lr.rotation),
+                                  ("opacity", 1, lr.opacity), ("color", 3, lr.color)):
+            self.params.add(name, torch.zeros(0, width, **f32), rate, "gaussian")
+        self.keyframes = KeyframeRows(self.params, {"exposure": (2, lr.exposure)}, self.device)
         self.keyframe_ids = torch.zeros(0, dtype=torch.int64, device=self.device)  # [N] creating keyframe
         self._views = ViewCache(self.render_width, self.device)
         self._last_view: dict[str, Any] = {}

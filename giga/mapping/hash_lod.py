@@ -10,7 +10,7 @@ pixel and get no gradient, so dropping them is exact; Scaffold-GS drops opacity 
 anchor's k Gaussians start on the k pixels around the pixel that made it, in their colours
 (``giga.mapping.patches``), each about as wide as the gap between those pixels; the offset scale is
 the spacing of the drawn points (the voxel size where that is larger), as Scaffold-GS sizes anchors
-by their neighbours' distance. With ``coverage_alpha`` > 0 a keyframe adds points only where the
+by their neighbours' distance. With ``insertion.coverage_alpha`` > 0 a keyframe adds points only where the
 map, rendered from it, is thinner than that alpha or lies more than ``COVERAGE_DEPTH`` behind the
 point (MonoGS's silhouette rule): the paper adds every new voxel, and since a voxel is finer than
 the drawn points' spacing, each keyframe would cover again what the map already draws. The render
@@ -25,8 +25,8 @@ snapped to voxel centres (that would move them by up to half a coarse voxel); th
 rebuilt from their new voxels, and anchors of one level that now share a voxel are merged into one
 (parameters and Adam state averaged, the oldest creating keyframe kept); the reference keeps both.
 
-With ``resident_anchors`` (not the paper's: it keeps every anchor in memory) a long drive's map
-stays that size in memory: beyond it, the anchors farther than ``page_distance`` from every camera
+With ``pages.resident_anchors`` (not the paper's: it keeps every anchor in memory) a long drive's map
+stays that size in memory: beyond it, the anchors farther than ``pages.distance`` from every camera
 at work go to disk (``giga.mapping.pages``), and come back, with the loop corrections made
 meanwhile, once a camera is within half that distance of them. Pages move only where no step is
 in flight (before an insert, an optimisation, each refinement view, a render for a camera); an
@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -48,19 +49,20 @@ from giga.checkpoint import Stateful
 from giga.device import resolve_device
 from giga.errors import ComponentUnavailable, ConfigError
 from giga.interfaces import MapRepresentation, Renderer
-from giga.mapping.decoders import AnchorDecoder
-from giga.mapping.expansion import Points, keyframe_points, level_of_points
+from giga.mapping.decoders import AnchorDecoder, DecoderSettings
+from giga.mapping.expansion import Insertion, Points, keyframe_points, level_of_points
 from giga.mapping.fitting import Decoded, fit, torch_threads
 from giga.mapping.keyframes import KeyframeRows, corrected_batches
-from giga.mapping.lod import frustum_visible, lod_mask
+from giga.mapping.lod import LevelsOfDetail, frustum_visible, lod_mask
 from giga.mapping.losses import LossWeights, mapping_loss, refine_loss
-from giga.mapping.pages import AnchorPages
+from giga.mapping.pages import AnchorPages, Paging
 from giga.mapping.params import ParamSet
 from giga.mapping.patches import pixel_patches
 from giga.mapping.ply import load_ply, save_ply
 from giga.mapping.spatial_hash import VoxelHashTable
 from giga.mapping.views import View, ViewCache
 from giga.render.inputs import ALPHA_MIN
+from giga.settings import settings
 from giga.types import Camera, Gaussians, Keyframe, PoseUpdates
 
 log = logging.getLogger("giga")
@@ -68,27 +70,30 @@ log = logging.getLogger("giga")
 __all__ = ["HashLoDMap", "load_ply"]
 
 COVERAGE_DEPTH = 0.2  # a point this much (relative) in front of the rendered surface is new
-# Pages: anchors leave beyond page_distance, one page per cell of that width, and a page comes back
+# Pages: anchors leave beyond pages.distance, one page per cell of that width, and a page comes back
 # when a camera is within half of it of one of its points: what just left does not come straight back.
 PAGE_CELL, PAGE_BACK = 1.0, 0.5
 PAGE_LOW_WATER = 0.6  # over budget, anchors go out until this share of it is left (not one page a keyframe) ...
 PAGE_MIN_SHARE = 0.1  # ... and only when at least this share of it can go (else memory is rewritten for a few)
 
 
-def level_config(voxel_sizes, bands, levels: int | None) -> tuple[list[float], list[float]]:
-    """Voxel sizes and bands of the first ``levels`` levels (all when None), validated."""
-    sizes, bands = [float(v) for v in voxel_sizes], [float(b) for b in bands]
-    if levels is not None:
-        if not 1 <= levels <= len(sizes):
-            raise ConfigError(f"map.levels={levels} must be between 1 and len(map.voxel_sizes)={len(sizes)}")
-        sizes, bands = sizes[:levels], bands[:levels - 1]
-    if not sizes or min(sizes) <= 0:
-        raise ConfigError(f"map.voxel_sizes must be positive, got {sizes}")
-    if len(bands) != len(sizes) - 1:
-        raise ConfigError(f"map.bands needs one fewer entry than map.voxel_sizes ({len(sizes) - 1}), got {bands}")
-    if bands and (min(bands) <= 0 or any(b >= c for b, c in zip(bands, bands[1:], strict=False))):
-        raise ConfigError(f"map.bands must be positive and increasing, got {bands}")
-    return sizes, bands
+@dataclass(frozen=True)
+class AnchorLearningRates:
+    """Adam's learning rate per parameter group (``map.lr``, the reference's); the offsets' decays."""
+
+    offset: float = 0.01  # decays exponentially to offset_final over offset_steps steps
+    offset_final: float = 1e-4
+    offset_steps: int = 30_000
+    feature: float = 0.0075
+    scaling: float = 0.007
+    mlp_opacity: float = 0.002
+    mlp_covariance: float = 0.004
+    mlp_color: float = 0.008
+    appearance: float = 0.05
+    base_color: float = 0.01  # per-Gaussian base colour logits (giga's; the MLP's colour is added to them)
+    # per-keyframe exposure (log gain, bias), the first keyframe's fixed; slower than the reference's 0.01,
+    # since the decoded colours start grey and fast exposures soak up what the colours must learn
+    exposure: float = 0.001
 
 
 class HashLoDMap(MapRepresentation, Stateful):
@@ -99,41 +104,16 @@ class HashLoDMap(MapRepresentation, Stateful):
 
     def __init__(
         self,
-        voxel_sizes: Sequence[float] = (0.1, 0.25, 1.0, 5.0, 25.0),
-        bands: Sequence[float] = (20.0, 40.0, 80.0, 160.0),
-        levels: int | None = None,
-        n_offsets: int = 24,
-        feature_dim: int = 32,
-        appearance_dim: int = 64,
-        hidden_dim: int = 32,
+        lod: LevelsOfDetail = LevelsOfDetail(),
+        decoder: DecoderSettings = DecoderSettings(),
+        insertion: Insertion = Insertion(),
+        loss: LossWeights = LossWeights(),
+        lr: AnchorLearningRates = AnchorLearningRates(),
+        pages: Paging = Paging(),
         render_width: int = 480,
-        pixel_subsample: int = 26,
-        band_slack: float = 0.05,
-        initial_opacity: float = 0.5,
-        sky_distance: float = 1000.0,
-        coverage_alpha: float = 0.0,
-        fill_landmarks: bool = True,
         iterations: int = 100,
         refine_iterations: int = 1000,
-        lambda_l1: float = 0.95,
-        lambda_dssim: float = 0.0,
-        lambda_depth: float = 0.05,
-        lambda_iso: float = 10.0,
-        lambda_smooth: float = 0.0,
-        lr_offset: float = 0.01,
-        lr_offset_final: float = 1e-4,
-        lr_offset_steps: int = 30_000,
-        lr_feature: float = 0.0075,
-        lr_scaling: float = 0.007,
-        lr_mlp_opacity: float = 0.002,
-        lr_mlp_covariance: float = 0.004,
-        lr_mlp_color: float = 0.008,
-        lr_appearance: float = 0.05,
-        lr_base_color: float = 0.01,
-        lr_exposure: float = 0.001,
         update_batch: int = 1 << 16,
-        resident_anchors: int | None = None,
-        page_distance: float = 400.0,
         threads: int | None = None,
         cpu_fallback: str | None = None,
         device: str = "auto",
@@ -145,48 +125,44 @@ class HashLoDMap(MapRepresentation, Stateful):
                 f"{iterations} steps per keyframe over a window of views take minutes per keyframe without CUDA; "
                 f"the CPU budget keeps the map.* settings given, map.cpu_fallback=null runs this one on the CPU",
                 fallback=cpu_fallback)
-        sizes, band_list = level_config(voxel_sizes, bands, levels)
-        if (iterations < 0 or refine_iterations < 0 or pixel_subsample < 1 or render_width < 16
-                or not 0 <= band_slack < 1):
-            raise ConfigError("map: iterations >= 0, refine_iterations >= 0, pixel_subsample >= 1, render_width "
-                              f">= 16 and 0 <= band_slack < 1 are required, got {iterations}, {refine_iterations}, "
-                              f"{pixel_subsample}, {render_width}, {band_slack}")
-        self.voxel_sizes, self.bands = sizes, band_list
-        self.k, self.feature_dim = int(n_offsets), int(feature_dim)
-        self.render_width, self.pixel_subsample, self.band_slack = int(render_width), int(pixel_subsample), band_slack
-        self.sky_distance, self.coverage_alpha = float(sky_distance), float(coverage_alpha)
-        self.fill_landmarks = bool(fill_landmarks)
-        self._renderer: Renderer | None = None  # the last optimize call's, for coverage_alpha
+        lod, decoder = settings(LevelsOfDetail, lod, "map.lod"), settings(DecoderSettings, decoder, "map.decoder")
+        self.insertion = settings(Insertion, insertion, "map.insertion")
+        self.lr = settings(AnchorLearningRates, lr, "map.lr")
+        self.weights, self.paging = settings(LossWeights, loss, "map.loss"), settings(Paging, pages, "map.pages")
+        if iterations < 0 or refine_iterations < 0 or render_width < 16:
+            raise ConfigError("map: iterations >= 0, refine_iterations >= 0 and render_width >= 16 are required, "
+                              f"got {iterations}, {refine_iterations}, {render_width}")
+        self.voxel_sizes, self.bands = lod.used()
+        self.band_slack = lod.band_slack
+        self.k, self.feature_dim = decoder.n_offsets, decoder.feature_dim
+        self.render_width = int(render_width)
+        self._renderer: Renderer | None = None  # the last optimize call's, for insertion.coverage_alpha
         self.iterations, self.update_batch, self.seed = int(iterations), int(update_batch), int(seed)
         self.refine_iterations = int(refine_iterations)
-        if (resident_anchors is not None and resident_anchors < 1) or page_distance <= 0:
-            raise ConfigError(f"map.resident_anchors must be >= 1 or null (all in memory) and map.page_distance > 0, "
-                              f"got {resident_anchors} and {page_distance}")
-        self.resident_anchors, self.page_distance = resident_anchors, float(page_distance)
         self._pages = AnchorPages()
         self.threads = threads
-        self.weights = LossWeights(lambda_l1, lambda_dssim, lambda_depth, lambda_iso, lambda_smooth)
-        self.lr_offset, self.lr_offset_final, self.lr_offset_steps = lr_offset, lr_offset_final, lr_offset_steps
-        self._bands_t = torch.tensor(band_list, dtype=torch.float32, device=self.device)
+        self._bands_t = torch.tensor(self.bands, dtype=torch.float32, device=self.device)
         with torch.random.fork_rng(devices=[]):  # seeded decoder weights, the global generator untouched
             torch.manual_seed(seed)
-            decoder = AnchorDecoder(feature_dim, n_offsets, appearance_dim, hidden_dim, initial_opacity)
-        self.decoder = decoder.to(self.device)
+            net = AnchorDecoder(decoder.feature_dim, decoder.n_offsets, decoder.appearance_dim, decoder.hidden_dim,
+                                decoder.initial_opacity)
+        self.decoder = net.to(self.device)
         self.params = ParamSet()
         f32 = dict(dtype=torch.float32, device=self.device)
-        self.params.add("offset", torch.zeros(0, self.k, 3, **f32), lr_offset, "anchor")
-        self.params.add("feature", torch.zeros(0, self.feature_dim, **f32), lr_feature, "anchor")
-        self.params.add("scaling", torch.zeros(0, 6, **f32), lr_scaling, "anchor")
-        self.params.add("base_color", torch.zeros(0, self.k, 3, **f32), lr_base_color, "anchor")  # logits
-        for part, lr in (("opacity", lr_mlp_opacity), ("covariance", lr_mlp_covariance), ("color", lr_mlp_color)):
+        lr = self.lr
+        self.params.add("offset", torch.zeros(0, self.k, 3, **f32), lr.offset, "anchor")
+        self.params.add("feature", torch.zeros(0, self.feature_dim, **f32), lr.feature, "anchor")
+        self.params.add("scaling", torch.zeros(0, 6, **f32), lr.scaling, "anchor")
+        self.params.add("base_color", torch.zeros(0, self.k, 3, **f32), lr.base_color, "anchor")  # logits
+        for part, rate in (("opacity", lr.mlp_opacity), ("covariance", lr.mlp_covariance), ("color", lr.mlp_color)):
             for name, p in getattr(self.decoder, part).named_parameters():
-                self.params.add(f"mlp_{part}.{name}", p, lr)
-        self.keyframes = KeyframeRows(self.params, {"appearance": (appearance_dim, lr_appearance),
-                                                    "exposure": (2, lr_exposure)}, self.device)
+                self.params.add(f"mlp_{part}.{name}", p, rate)
+        self.keyframes = KeyframeRows(self.params, {"appearance": (decoder.appearance_dim, lr.appearance),
+                                                    "exposure": (2, lr.exposure)}, self.device)
         self.positions = torch.zeros(0, 3, **f32)  # [N, 3] anchor points (fixed, not optimised)
         self.levels = torch.zeros(0, dtype=torch.int64, device=self.device)  # [N]
         self.keyframe_ids = torch.zeros(0, dtype=torch.int64, device=self.device)  # [N] creating keyframe
-        self._tables = [VoxelHashTable() for _ in sizes]
+        self._tables = [VoxelHashTable() for _ in self.voxel_sizes]
         self._views = ViewCache(self.render_width, self.device)
         self._last_view: dict[str, Any] = {}
 
@@ -194,12 +170,13 @@ class HashLoDMap(MapRepresentation, Stateful):
     def insert(self, keyframe: Keyframe) -> None:
         self.keyframes.register(keyframe)
         self._fit_budget(keyframe.pose[None, :3, 3])
-        points = keyframe_points(keyframe, self.render_width, self.pixel_subsample, self.seed, self.sky_distance,
-                                 self.fill_landmarks)
+        ins = self.insertion
+        points = keyframe_points(keyframe, self.render_width, ins.pixel_subsample, self.seed, ins.sky_distance,
+                                 ins.fill_landmarks)
         if points is None:
             return
         view = self._views.view(keyframe)
-        if self.coverage_alpha > 0 and self._renderer is not None and len(self.positions):
+        if ins.coverage_alpha > 0 and self._renderer is not None and len(self.positions):
             points = points.take(self._uncovered(view, points))
         image = view.image.cpu().numpy()
         distance = np.linalg.norm(points.world - keyframe.pose[:3, 3], axis=1)
@@ -214,14 +191,14 @@ class HashLoDMap(MapRepresentation, Stateful):
                 self._add_patch_anchors(points, new, (coords[is_new] + 0.5) * eps, level, keyframe, image)
 
     def _uncovered(self, view: View, points: Points) -> np.ndarray:
-        """[N] bool: the map renders ``points``' pixels thinner than ``coverage_alpha``, or farther than
+        """[N] bool: the map renders ``points``' pixels thinner than ``insertion.coverage_alpha``, or farther than
         the point by more than ``COVERAGE_DEPTH`` (something new in front of it)."""
         with torch.no_grad():
             out = self._renderer.render(self._decode_view(view).gaussians, view.camera)
         u, v = points.pixels[:, 0], points.pixels[:, 1]
         alpha = out.alpha.cpu().numpy()[v, u]
         seen = out.depth.cpu().numpy()[v, u] / np.maximum(alpha, 1e-6)
-        return (alpha < self.coverage_alpha) | (points.depth < (1.0 - COVERAGE_DEPTH) * seen)
+        return (alpha < self.insertion.coverage_alpha) | (points.depth < (1.0 - COVERAGE_DEPTH) * seen)
 
     def _add_patch_anchors(self, points: Points, new: np.ndarray, centres: np.ndarray, level: int,
                            keyframe: Keyframe, image: np.ndarray) -> None:
@@ -314,8 +291,9 @@ class HashLoDMap(MapRepresentation, Stateful):
 
     # -- optimisation ------------------------------------------------------------------------------
     def _decay_offset_lr(self) -> None:
-        frac = min(self.params.n_steps / max(self.lr_offset_steps, 1), 1.0)
-        self.params.set_lr("offset", self.lr_offset * (self.lr_offset_final / self.lr_offset) ** frac)
+        lr = self.lr
+        frac = min(self.params.n_steps / max(lr.offset_steps, 1), 1.0)
+        self.params.set_lr("offset", lr.offset * (lr.offset_final / lr.offset) ** frac)
 
     def _loss(self, out, view: View, decoded: Decoded):
         exposure = self.params["exposure"][self.keyframes.row(view.keyframe_id)]
@@ -328,7 +306,7 @@ class HashLoDMap(MapRepresentation, Stateful):
     def optimize(self, keyframes: Sequence[Keyframe], renderer: Renderer) -> dict[str, Any]:
         self._renderer = renderer
         views = [self._views.view(self.keyframes.register(kf)) for kf in keyframes]
-        if views and self.resident_anchors is not None:
+        if views and self.paging.resident_anchors is not None:
             views = self._views_in_memory(keyframes, views)
         if not len(self.positions) or not views:
             return {"iterations": 0, "rolled_back": 0}
@@ -404,7 +382,7 @@ class HashLoDMap(MapRepresentation, Stateful):
         return {
             "n_anchors": len(self.positions) + self._pages.n_anchors,
             "n_anchors_per_level": torch.bincount(self.levels, minlength=len(self.voxel_sizes)).tolist(),  # in memory
-            **({"n_anchors_on_disk": self._pages.n_anchors} if self.resident_anchors is not None else {}),
+            **({"n_anchors_on_disk": self._pages.n_anchors} if self.paging.resident_anchors is not None else {}),
             "n_keyframes": len(self.keyframes),
             **self._last_view,
         }
@@ -458,27 +436,27 @@ class HashLoDMap(MapRepresentation, Stateful):
         """
         newest = max(keyframes, key=lambda kf: kf.id)
         self._fit_budget(newest.pose[None, :3, 3])
-        radius = PAGE_BACK * self.page_distance
+        radius = PAGE_BACK * self.paging.distance
         return [view for kf, view in zip(keyframes, views, strict=True)
                 if kf is newest or not self._pages.near(kf.pose[None, :3, 3], radius)]
 
     def _fit_budget(self, centres: np.ndarray) -> None:
         """Where no step is in flight: the pages near ``centres`` [m, 3] (the cameras about to be
-        used) back into memory; then, over ``resident_anchors``, the anchors farthest from them out."""
-        if self.resident_anchors is None:
+        used) back into memory; then, over ``pages.resident_anchors``, the anchors farthest from them out."""
+        if self.paging.resident_anchors is None:
             return
-        for key in self._pages.near(centres, PAGE_BACK * self.page_distance):
+        for key in self._pages.near(centres, PAGE_BACK * self.paging.distance):
             self._page_in(self._pages.read(key))  # its voxels never left the tables: nothing to rebuild
-        excess = len(self.positions) - int(PAGE_LOW_WATER * self.resident_anchors)
-        if len(self.positions) <= self.resident_anchors or excess <= 0:
+        excess = len(self.positions) - int(PAGE_LOW_WATER * self.paging.resident_anchors)
+        if len(self.positions) <= self.paging.resident_anchors or excess <= 0:
             return
         c = torch.as_tensor(centres, dtype=torch.float32, device=self.device)
         distance = torch.cdist(self.positions, c).amin(dim=1)  # [N] to the nearest camera
-        far = torch.nonzero(distance > self.page_distance).squeeze(1)
+        far = torch.nonzero(distance > self.paging.distance).squeeze(1)
         out = far[torch.argsort(distance[far], descending=True)[:excess]]
-        if len(out) < PAGE_MIN_SHARE * self.resident_anchors:
+        if len(out) < PAGE_MIN_SHARE * self.paging.resident_anchors:
             return  # (nearly) everything is near the cameras at work: the budget gives way
-        cells = torch.floor(self.positions[out] / (PAGE_CELL * self.page_distance)).to(torch.int64)
+        cells = torch.floor(self.positions[out] / (PAGE_CELL * self.paging.distance)).to(torch.int64)
         _, cell = torch.unique(cells, dim=0, return_inverse=True)
         self._page_out(out, cell)  # their voxels stay taken in the tables
 

@@ -28,6 +28,19 @@ from giga.atomic import replacing
 from giga.checkpoint import CheckpointError, Stateful
 
 
+@dataclass(frozen=True)
+class Paging:
+    """A budget of anchors in memory (``map.pages``; not the paper's, which keeps every anchor)."""
+
+    resident_anchors: int | None = None  # anchors kept in memory (None: all); beyond, the farthest go to disk
+    distance: float = 400.0  # ... but only those farther than this (m) from every camera at work; back within half
+
+    def __post_init__(self) -> None:
+        if (self.resident_anchors is not None and self.resident_anchors < 1) or self.distance <= 0:
+            raise ValueError(f"resident_anchors must be >= 1 or null (all in memory) and distance > 0, got "
+                             f"{self.resident_anchors} and {self.distance}")
+
+
 @dataclass
 class Page:
     file: str  # name in the pages folder

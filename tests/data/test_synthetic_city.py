@@ -7,6 +7,7 @@ and a 20,000-frame drive that costs no more to set up than its route.
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import time
 from pathlib import Path
@@ -209,7 +210,8 @@ def test_config_holds_every_constructor_argument_with_its_default():
     config = yaml.safe_load((REPO / "conf" / "data" / "synthetic_city.yaml").read_text())
     params = inspect.signature(SyntheticCity.__init__).parameters
     assert config.pop("_target_") == "giga.data.synthetic_city.SyntheticCity"
-    assert config == {name: p.default for name, p in params.items() if name != "self"}
+    defaults = {name: p.default for name, p in params.items() if name != "self"}
+    assert config == {**defaults, "grid": dataclasses.asdict(defaults["grid"])}
     made = instantiate({"_target_": "giga.data.synthetic_city.SyntheticCity", **config, "n_frames": 80,
                         "stops": [[5, 3]], "speeds": [[40, 0.5]]})
     assert len(made) == 80 and np.array_equal(made.gt_poses[5], made.gt_poses[8])
@@ -217,8 +219,9 @@ def test_config_holds_every_constructor_argument_with_its_default():
 
 @pytest.mark.parametrize(("kwargs", "key"), [
     (dict(n_frames=1), "data.n_frames"), (dict(width=8), "data.width"), (dict(step_m=0.0), "data.step_m"),
-    (dict(blocks_x=0), "data.blocks_x"), (dict(blocks_z=-2), "data.blocks_z"),
-    (dict(street_spacing=20.0), "data.street_spacing"), (dict(building_height=-1.0), "data.building_height"),
+    (dict(grid=dict(blocks_x=0)), "data.grid.blocks_x"), (dict(grid=dict(blocks_z=-2)), "data.grid.blocks_z"),
+    (dict(grid=dict(street_spacing=20.0)), "data.grid.street_spacing"),
+    (dict(building_height=-1.0), "data.building_height"),
     (dict(red_lights=1.5), "data.red_lights"), (dict(red_light_frames=-1), "data.red_light_frames"),
     (dict(stops=[3]), "data.stops"), (dict(speeds=[[3, 0]]), "data.speeds"), (dict(stride=0), "data.stride"),
 ])

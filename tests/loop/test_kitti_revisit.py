@@ -68,7 +68,7 @@ def there_and_back(kitti_root):
 
 def test_the_drive_back_finds_the_drive_out_with_the_true_relative_pose(vocab, there_and_back):
     kfs = there_and_back
-    detector = DBoWLoopDetector(min_gap=10, nms_radius=4, n_features=ORB.n_features, min_inliers=20, asynchronous=False)
+    detector = DBoWLoopDetector(min_gap=10, nms_radius=4, orb=ORB, verify={"min_inliers": 20}, asynchronous=False)
     loops = [loop for kf in kfs for loop in detector.add_keyframe(kf)]
     backward = [kf.id for kf in kfs if kf.id >= 26 and kf.id - (50 - kf.frame.index) // 2 >= 10]
     assert len(loops) >= 3, f"{len(loops)} loops, {len(backward)} revisiting keyframes; rejected {detector.rejected}"
@@ -90,7 +90,7 @@ def test_the_detected_loops_correct_a_drifting_trajectory(vocab, there_and_back)
     for prev, kf in zip(there_and_back, there_and_back[1:], strict=False):
         pose = drifted[-1].pose @ (inverse(prev.frame.gt_pose) @ kf.frame.gt_pose) @ bias
         drifted.append(replace(kf, pose=pose, track=replace(kf.track, pose=pose)))
-    detector = DBoWLoopDetector(min_gap=10, nms_radius=4, n_features=ORB.n_features, min_inliers=20, asynchronous=False)
+    detector = DBoWLoopDetector(min_gap=10, nms_radius=4, orb=ORB, verify={"min_inliers": 20}, asynchronous=False)
     backend, loops = Sim3Backend(), []
     for kf in drifted:
         backend.add_keyframe(kf)

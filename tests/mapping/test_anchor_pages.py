@@ -14,8 +14,8 @@ from giga.mapping.hash_lod import HashLoDMap
 from giga.testing.contracts import keyframes_from, synthetic_frames
 from giga.types import Camera, PoseUpdates
 
-SMALL = dict(voxel_sizes=[0.2, 0.5, 2.0], bands=[8.0, 16.0])
-BUDGET = dict(resident_anchors=500, page_distance=14.0)
+SMALL = dict(lod=dict(voxel_sizes=[0.2, 0.5, 2.0], bands=[8.0, 16.0]))
+BUDGET = dict(pages=dict(resident_anchors=500, distance=14.0))
 
 
 @pytest.fixture(scope="module")
@@ -47,13 +47,14 @@ def test_a_map_over_budget_keeps_the_same_anchors_partly_on_disk(street_keyframe
     whole, paged = mapped(street_keyframes), mapped(street_keyframes, **BUDGET)
     try:
         stats = paged.stats()
-        # over budget, all that is beyond page_distance leaves (what is nearer stays, budget or not)
+        # over budget, all that is beyond pages.distance leaves (what is nearer stays, budget or not)
         assert stats["n_anchors_on_disk"] > 0 and len(paged.positions) < 0.6 * len(whole.positions)
         assert stats["n_anchors"] == whole.stats()["n_anchors"]  # paged voxels stay taken: nothing added twice
         np.testing.assert_allclose(as_set(paged), as_set(whole), rtol=0, atol=1e-6)
         # a camera back at the start brings its anchors back, as they were
         start = Camera(street_keyframes[0].pose, street_keyframes[0].frame.intrinsics)
-        far = np.linalg.norm(whole.positions.numpy() - start.world_T_cam[:3, 3], axis=1) > 0.5 * BUDGET["page_distance"]
+        reach = 0.5 * BUDGET["pages"]["distance"]
+        far = np.linalg.norm(whole.positions.numpy() - start.world_T_cam[:3, 3], axis=1) > reach
         near_whole = whole.positions.numpy()[~far]
         assert absent(paged, near_whole) > 0
         paged.gaussians_for(start)
@@ -77,7 +78,7 @@ def test_anchors_on_disk_follow_a_loop_correction_made_while_they_were_away(stre
         # the camera back at the corrected start brings the anchors there back, corrected
         start = Camera(correction @ street_keyframes[0].pose, street_keyframes[0].frame.intrinsics)
         distance = np.linalg.norm(whole.positions.numpy() - start.world_T_cam[:3, 3], axis=1)
-        near = distance <= 0.5 * BUDGET["page_distance"]
+        near = distance <= 0.5 * BUDGET["pages"]["distance"]
         assert near.sum() > 5 and absent(paged, whole.positions.numpy()[near]) > 0  # some of them on disk
         paged.gaussians_for(start)
         assert absent(paged, whole.positions.numpy()[near]) == 0
@@ -92,7 +93,7 @@ def test_a_window_keyframe_whose_region_is_on_disk_is_left_out_not_fetched(stree
     paged = mapped(street_keyframes, **BUDGET)
     try:
         first, newest = street_keyframes[0], street_keyframes[-1]
-        away = paged._pages.near(first.pose[None, :3, 3], 0.5 * BUDGET["page_distance"])
+        away = paged._pages.near(first.pose[None, :3, 3], 0.5 * BUDGET["pages"]["distance"])
         assert away  # the first keyframe's region is on disk
         paged.iterations = 1
         figures = paged.optimize([first, newest], CpuRenderer())
@@ -117,8 +118,8 @@ def test_a_checkpoint_holds_the_pages(street_keyframes, tmp_path):
 
 
 def test_a_bad_budget_is_one_sentence():
-    with pytest.raises(ConfigError, match="map.resident_anchors must be >= 1"):
-        HashLoDMap(device="cpu", resident_anchors=0)
+    with pytest.raises(ConfigError, match="map.pages: resident_anchors must be >= 1"):
+        HashLoDMap(device="cpu", pages={"resident_anchors": 0})
 
 
 def test_in_a_run_folder_checkpoints_refer_to_the_pages_and_keep_them_while_one_needs_them(street_keyframes,

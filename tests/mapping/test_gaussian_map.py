@@ -102,7 +102,7 @@ def test_ply_round_trip(tmp_path):
 def test_mapping_reduces_the_photometric_error():
     kfs = keyframes(n=8, step=2)
     renderer = available_renderer()
-    m = make_map(iterations=60, lambda_dssim=0.2)
+    m = make_map(iterations=60, loss={"dssim": 0.2})
     for kf in kfs:
         m.insert(kf)
     l1_before, psnr_before = photometric(m, renderer, kfs, m.render_width)

@@ -17,7 +17,7 @@ from giga.mapping.lod import lod_mask
 from giga.testing.contracts import MapContract, keyframes_from, synthetic_frames
 from giga.types import Camera, DepthPrediction, Intrinsics, PoseUpdates, RenderOutput, TrackResult
 
-SMALL = dict(voxel_sizes=[0.2, 0.5, 2.0], bands=[8.0, 16.0])  # the synthetic street spans all three levels
+SMALL = dict(lod=dict(voxel_sizes=[0.2, 0.5, 2.0], bands=[8.0, 16.0]))  # the synthetic street spans all three levels
 
 
 def available_renderer() -> Renderer:
@@ -68,18 +68,18 @@ class TestHashLoDMap(MapContract):
 
 # -- configuration --------------------------------------------------------------------------------
 def test_levels_truncate_sizes_and_bands():
-    m = make_map(levels=1)
+    m = make_map(lod={"levels": 1})
     assert m.voxel_sizes == [0.1] and m.bands == []
-    assert make_map(levels=3).bands == [20.0, 40.0]
-    with pytest.raises(ConfigError, match="map.levels"):
-        make_map(levels=6)
-    with pytest.raises(ConfigError, match="map.bands"):
-        make_map(voxel_sizes=[0.1, 1.0], bands=[10.0, 20.0])
+    assert make_map(lod={"levels": 3}).bands == [20.0, 40.0]
+    with pytest.raises(ConfigError, match="map.lod.levels"):
+        make_map(lod={"levels": 6})
+    with pytest.raises(ConfigError, match="map.lod.bands"):
+        make_map(lod={"voxel_sizes": [0.1, 1.0], "bands": [10.0, 20.0]})
 
 
 def test_single_level_map_takes_every_point():
     kf = keyframes()[0]
-    m = make_map(levels=1)
+    m = make_map(lod={"levels": 1})
     m.insert(kf)
     assert m.stats()["n_anchors_per_level"] == [m.stats()["n_anchors"]] and m.stats()["n_anchors"] > 0
 
@@ -176,7 +176,7 @@ def test_landmarks_grow_the_map_without_depth():
     landmarks = np.stack([(u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z], 1)[::50]
     landmarks = np.concatenate([landmarks, [[np.nan, 0, 1], [0, 0, -1]]])  # junk is dropped
     track = TrackResult(kf.pose, True, landmarks=landmarks)
-    m = make_map(fill_landmarks=False)  # the landmarks themselves, not a depth map filled between them
+    m = make_map(insertion={"fill_landmarks": False})  # the landmarks themselves, not a depth map filled between them
     m.insert(dataclasses.replace(kf, depth=None, track=track))
     assert 0 < m.stats()["n_anchors"] <= 2 * (len(landmarks) - 2)  # a point near a switch feeds two levels
     with pytest.warns(BadDepthWarning):
@@ -206,7 +206,7 @@ def test_pose_update_moves_anchors_and_their_offsets():
 
 
 def test_sim3_update_scales_anchors():
-    m = make_map(levels=1)
+    m = make_map(lod={"levels": 1})
     m.keyframes.register(keyframes()[0])
     m._add_anchors(np.array([[1.05, 2.05, 3.05]]), 0, 0)
     old = np.eye(4)
@@ -360,7 +360,7 @@ def test_edge_aware_smoothness_is_free_across_edges():
 def test_mapping_reduces_the_photometric_error():
     kfs = keyframes(n=8, step=2)
     renderer = available_renderer()
-    m = make_map(iterations=40, lambda_dssim=0.2, lambda_smooth=1e-3)
+    m = make_map(iterations=40, loss={"dssim": 0.2, "smooth": 1e-3})
     for kf in kfs:
         m.insert(kf)
     l1_before, psnr_before = photometric(m, renderer, kfs, m.render_width)

@@ -38,7 +38,7 @@ def test_patches_do_not_cross_depth_edges():
 
 def test_a_new_anchor_draws_its_pixels_before_any_step():
     kfs = keyframes(n=2, step=1)[:1]
-    m = HashLoDMap(device="cpu", sky_distance=1000.0)
+    m = HashLoDMap(device="cpu", insertion={"sky_distance": 1000.0})
     m.insert(kfs[0])
     _, psnr = photometric(m, available_renderer(), kfs, m.render_width)
     assert psnr > 17.0, psnr  # grey anchors with k Gaussians on their centres (the reference) give ~12 dB
@@ -76,7 +76,7 @@ def test_coverage_alpha_adds_only_what_the_map_does_not_draw():
     renderer = available_renderer()
     counts = []
     for coverage in (0.0, 0.5):
-        m = HashLoDMap(device="cpu", iterations=1, coverage_alpha=coverage)
+        m = HashLoDMap(device="cpu", iterations=1, insertion={"coverage_alpha": coverage})
         m.insert(kfs[0])
         m.optimize(kfs[:1], renderer)
         before = m.stats()["n_anchors"]
@@ -101,7 +101,8 @@ def test_the_long_street_reaches_the_coarsest_level():
                            end=2)
     frames = tuple(data)
     assert max(float(f.gt_depth.max()) for f in frames) > 160.0  # hills beyond the last band
-    m = HashLoDMap(device="cpu", pixel_subsample=1, sky_distance=0.0)  # no sky points: level 4 holds only the hills
+    # no sky points: level 4 holds only the hills
+    m = HashLoDMap(device="cpu", insertion={"pixel_subsample": 1, "sky_distance": 0.0})
     for kf in keyframes_from(frames):
         m.insert(kf)
     per_level = m.stats()["n_anchors_per_level"]
@@ -134,7 +135,7 @@ def test_levels_keep_the_frustum_small_down_a_long_street():
     kfs = keyframes_from(tuple(data))
     frustum = {}
     for levels in (1, 5):
-        m = HashLoDMap(levels=levels, render_width=160, sky_distance=1000.0, device="cpu")
+        m = HashLoDMap(lod={"levels": levels}, render_width=160, insertion={"sky_distance": 1000.0}, device="cpu")
         for kf in kfs:
             m.insert(kf)
         frustum[levels] = np.mean([len(m.select(Camera(kf.pose, kf.frame.intrinsics))) for kf in kfs])

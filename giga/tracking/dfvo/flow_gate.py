@@ -7,6 +7,8 @@ translation. ``MotionGate``'s translation / rotation / interval criteria can be 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 
@@ -17,6 +19,22 @@ from giga.tracking.keyframes import MotionGate
 # beyond that a keyframe is due anyway. Half size: a quarter of the pixels, and a 24 px threshold
 # needs no sub-pixel precision.
 LK_PARAMS = dict(winSize=(15, 15), maxLevel=2, criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03))
+
+
+
+@dataclass(frozen=True)
+class KeyframeSettings:
+    """When a frame becomes a keyframe (``tracker.keyframes``): any criterion that is on and met."""
+
+    flow_px: float = 24.0  # the median LK flow from the last keyframe reaches this (0: off)
+    min_translation: float = 0.0  # it moved this far (tracker units: m with depth; 0: off)
+    min_rotation_deg: float = 0.0  # it turned this much (0: off)
+    max_interval: int = 0  # every this many frames (0: off)
+
+    def gate(self) -> FlowGate:
+        motion = MotionGate(self.min_translation, self.min_rotation_deg, self.max_interval)
+        uses_motion = self.min_translation > 0 or self.min_rotation_deg > 0 or self.max_interval > 0
+        return FlowGate(self.flow_px, motion if uses_motion else None)
 
 
 class FlowGate(Stateful):

@@ -7,11 +7,21 @@ the motion down directly, scale included.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 
 from giga.geometry import inverse, make_pose
 
+
+@dataclass(frozen=True)
+class PnPSettings:
+    """The fallback motion from the reference's points of known depth (``tracker.pnp``)."""
+
+    threshold_px: float = 1.0  # RANSAC reprojection threshold
+    iterations: int = 100
+    max_depth_m: float = 50.0  # prior depth up to this is used
 
 def backproject(pts: np.ndarray, depth: np.ndarray, K: np.ndarray) -> np.ndarray:
     """Points [N, 3] in the camera frame from pixels [N, 2] and their z-depths [N]."""

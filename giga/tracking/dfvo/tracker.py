@@ -51,22 +51,23 @@ import numpy as np
 from giga.checkpoint import Stateful
 from giga.geometry import inverse, is_finite_pose, make_pose, project_to_se3, se3_exp, se3_log, transform_points
 from giga.interfaces import Tracker
-from giga.tracking.dfvo.flow_gate import FlowGate
-from giga.tracking.dfvo.pnp import backproject, solve_pnp
+from giga.settings import settings
+from giga.tracking.dfvo.flow_gate import KeyframeSettings
+from giga.tracking.dfvo.pnp import PnPSettings, backproject, solve_pnp
 from giga.tracking.dfvo.refine import refine_matches
-from giga.tracking.dfvo.scale import depth_at, fit_scale
+from giga.tracking.dfvo.scale import ScaleSettings, depth_at, fit_scale
 from giga.tracking.dfvo.two_view import (
-    ESTIMATORS,
+    StructureSettings,
     TwoView,
+    TwoViewSettings,
     epipolar_inliers,
     estimate_two_view,
     match_noise_px,
     rotation_free_flow,
     triangulate,
 )
-from giga.tracking.dfvo.window import KeyframeWindow
+from giga.tracking.dfvo.window import WindowSettings
 from giga.tracking.features.base import FeatureBackend, Features, to_gray
-from giga.tracking.keyframes import MotionGate
 from giga.types import DepthPrediction, Frame, TrackingContext, TrackResult
 
 #: Accepted speeds remembered for the jump check: the recent ones, and a longer history for a floor.
@@ -111,7 +112,7 @@ class DFVOTracker(Tracker, Stateful):
     """Feature-based DF-VO: E/H by GRIC, depth-fitted scale, PnP fallback, flow keyframe gate, BA window.
 
     ``features`` is the feature backend (the ``tracker/features`` config group). Defaults are the
-    authors' tracking settings (see the config ``conf/tracker/dfvo.yaml``); ``window_size: 0`` turns
+    authors' tracking settings (see the config ``conf/tracker/dfvo.yaml``); ``window.size: 0`` turns
     the bundle-adjustment window off.
     """
 
@@ -126,43 +127,18 @@ class DFVOTracker(Tracker, Stateful):
         stationary_px: float = 0.5,
         min_parallax_px: float = 4.0,
         max_speed_ratio: float = 1.3,
-        estimator: str = "usac",
-        e_threshold_px: float = 0.2,
-        e_prob: float = 0.999,
-        h_threshold_px: float = 1.0,
-        gric_sigma_px: float = 0.8,
-        gric_adaptive_sigma: str = "monocular",
-        min_cheirality_ratio: float = 0.1,
-        min_parallax_deg: float = 0.3,
-        structure_threshold_px: float = 1.0,
         max_match_depth_m: float = 65.0,
-        scale_min_row: float = 0.3,
-        scale_min_depth_m: float = 0.0,
-        scale_max_depth_m: float = 100.0,
-        scale_min_points: int = 10,
-        scale_threshold: float = 0.1,
-        pnp_threshold_px: float = 1.0,
-        pnp_iterations: int = 100,
-        pnp_max_depth_m: float = 50.0,
-        keyframe_flow_px: float = 24.0,
-        keyframe_min_translation: float = 0.0,
-        keyframe_min_rotation_deg: float = 0.0,
-        keyframe_max_interval: int = 0,
         max_lost_frames: int = 10,
         refine_noise_px: float = 0.3,
-        window_size: int = 8,
-        window_fixed: int = 2,
-        window_iterations: int = 5,
-        window_huber_px: float = 1.5,
-        window_max_error_px: float = 3.0,
-        window_parallax_px: float = 20.0,
+        two_view: TwoViewSettings = TwoViewSettings(),
+        structure: StructureSettings = StructureSettings(),
+        scale: ScaleSettings = ScaleSettings(),
+        pnp: PnPSettings = PnPSettings(),
+        keyframes: KeyframeSettings = KeyframeSettings(),
+        window: WindowSettings = WindowSettings(),
     ):
         if not isinstance(features, FeatureBackend):
             raise TypeError(f"features must be a FeatureBackend, got {type(features).__name__}")
-        if gric_adaptive_sigma not in ("never", "monocular", "always"):
-            raise ValueError(f"gric_adaptive_sigma must be never, monocular or always, got {gric_adaptive_sigma!r}")
-        if estimator not in ESTIMATORS:
-            raise ValueError(f"estimator must be one of {sorted(ESTIMATORS)}, got {estimator!r}")
         if min_matches < 8 or min_inliers < 5:
             raise ValueError("min_matches must be >= 8 and min_inliers >= 5")
         if not 0 <= stationary_px <= min_parallax_px:
@@ -172,23 +148,15 @@ class DFVOTracker(Tracker, Stateful):
         self.features = features
         self.min_matches, self.min_inliers = min_matches, min_inliers
         self.stationary_px, self.min_parallax_px, self.max_speed_ratio = stationary_px, min_parallax_px, max_speed_ratio
-        self.two_view = dict(estimator=estimator, e_threshold_px=e_threshold_px, prob=e_prob,
-                             h_threshold_px=h_threshold_px, sigma_px=gric_sigma_px,
-                             min_cheirality_ratio=min_cheirality_ratio)
-        self.gric_adaptive_sigma = gric_adaptive_sigma
-        self.min_parallax_deg, self.max_match_depth_m = min_parallax_deg, max_match_depth_m
-        self.structure_threshold_px = structure_threshold_px
-        self.scale_min_row, self.scale_depth_range = scale_min_row, (scale_min_depth_m, scale_max_depth_m)
-        self.scale_min_points, self.scale_threshold = scale_min_points, scale_threshold
-        self.pnp = dict(threshold_px=pnp_threshold_px, iterations=pnp_iterations, min_inliers=min_inliers)
-        self.pnp_max_depth_m = pnp_max_depth_m
-        motion = MotionGate(keyframe_min_translation, keyframe_min_rotation_deg, keyframe_max_interval)
-        uses_motion = keyframe_min_translation > 0 or keyframe_min_rotation_deg > 0 or keyframe_max_interval > 0
-        self.gate = FlowGate(keyframe_flow_px, motion if uses_motion else None)
+        self.max_match_depth_m = max_match_depth_m
         self.max_lost_frames, self.refine_noise_px = max_lost_frames, refine_noise_px
-        self.window = KeyframeWindow(window_size, window_fixed, window_iterations, window_huber_px,
-                                     window_max_error_px)
-        self.window_parallax_px = window_parallax_px
+        self.two_view = settings(TwoViewSettings, two_view, "tracker.two_view")
+        self.structure = settings(StructureSettings, structure, "tracker.structure")
+        self.scale = settings(ScaleSettings, scale, "tracker.scale")
+        self.pnp = settings(PnPSettings, pnp, "tracker.pnp")
+        self.gate = settings(KeyframeSettings, keyframes, "tracker.keyframes").gate()
+        window_settings = settings(WindowSettings, window, "tracker.window")
+        self.window, self.window_parallax_px = window_settings.window(), window_settings.parallax_px
         self._reset()
 
     def describe(self) -> str:
@@ -360,8 +328,9 @@ class DFVOTracker(Tracker, Stateful):
             p_cur = cur.keypoints[matches[:, 1]] = refine_matches(ref.gray, cur.gray, p_ref, p_cur)
 
         monocular = ref.depth is None and cur.depth is None
-        adaptive = self.gric_adaptive_sigma == "always" or (self.gric_adaptive_sigma == "monocular" and monocular)
-        tv = estimate_two_view(p_ref, p_cur, K, adaptive_sigma=adaptive, **self.two_view)
+        sigma = self.two_view.gric_adaptive_sigma
+        adaptive = sigma == "always" or (sigma == "monocular" and monocular)
+        tv = estimate_two_view(p_ref, p_cur, K, adaptive_sigma=adaptive, **self.two_view.arguments())
         if tv is None:
             return self._fallback(ref, cur, matches, None, diag) or _Lost("no motion model fits the matches")
         diag.update(gric_e=tv.gric_e, gric_h=tv.gric_h, n_model_inliers=int(tv.inliers.sum()))
@@ -414,8 +383,8 @@ class DFVOTracker(Tracker, Stateful):
         if not e_valid and not self._scaled:  # nothing to measure a length with yet: keep waiting for a valid E
             return self._low_parallax(ref, matches, p_cur, tv, parallax)
         if e_valid:
-            inl = np.flatnonzero(epipolar_inliers(p_ref, p_cur, K, tv.ref_T_cur, self.structure_threshold_px))
-            X_unit, angles = triangulate(p_ref[inl], p_cur[inl], K, tv.ref_T_cur, self.min_parallax_deg)
+            inl = np.flatnonzero(epipolar_inliers(p_ref, p_cur, K, tv.ref_T_cur, self.structure.threshold_px))
+            X_unit, angles = triangulate(p_ref[inl], p_cur[inl], K, tv.ref_T_cur, self.structure.min_parallax_deg)
             if not self._scaled:  # the first pair with parallax sets the monocular unit
                 scale = self._speed_now() * self._since_ref if self._speeds else parallax / self.min_parallax_px
                 self._scaled = True
@@ -450,8 +419,8 @@ class DFVOTracker(Tracker, Stateful):
         pnp = self._pnp(ref, matches, p_cur, K) if self._scaled else None
         if pnp is not None and (limits is None or self._per_frame(pnp[0]) <= limits[1]):
             T, inliers = pnp
-            inl = np.flatnonzero(epipolar_inliers(p_ref, p_cur, K, T, self.structure_threshold_px) | inliers)
-            X, angles = triangulate(p_ref[inl], p_cur[inl], K, T, self.min_parallax_deg)
+            inl = np.flatnonzero(epipolar_inliers(p_ref, p_cur, K, T, self.structure.threshold_px) | inliers)
+            X, angles = triangulate(p_ref[inl], p_cur[inl], K, T, self.structure.min_parallax_deg)
             return _Motion(T, "PnP", int(inliers.sum()), None, self._structure(ref, cur, matches, inl, T, X, angles))
         if not predict or tv is None or tv.inliers.sum() < self.min_inliers:
             return None
@@ -480,28 +449,29 @@ class DFVOTracker(Tracker, Stateful):
                     continue
                 pts = view.keypoints[idx]
                 d = depth_at(view.depth, pts)
-                lo, hi = self.scale_depth_range
-                keep = (pts[:, 1] >= self.scale_min_row * view.depth.shape[0]) & (d > lo) & (d <= hi)
+                lo, hi = self.scale.min_depth_m, self.scale.max_depth_m
+                keep = (pts[:, 1] >= self.scale.min_row * view.depth.shape[0]) & (d > lo) & (d <= hi)
                 tri.append(X[keep, 2])
                 prior.append(d[keep])
-            fit = fit_scale(np.concatenate(tri), np.concatenate(prior), self.scale_threshold, self.scale_min_points)
+            fit = fit_scale(np.concatenate(tri), np.concatenate(prior), self.scale.threshold, self.scale.min_points)
             return None if fit is None else fit.scale
         known = ref.points[matches[:, 0], 2]  # [M] depths of the reference's structure
-        fit = fit_scale(X_unit[:, 2], known, self.scale_threshold, self.scale_min_points)
+        fit = fit_scale(X_unit[:, 2], known, self.scale.threshold, self.scale.min_points)
         return None if fit is None else fit.scale
 
     def _pnp(self, ref: _View, matches: np.ndarray, p_cur: np.ndarray, K: np.ndarray):
-        """PnP against the reference's prior depth (<= pnp_max_depth_m), else its structure."""
+        """PnP against the reference's prior depth (<= pnp.max_depth_m), else its structure."""
         if ref.depth is not None:
             p_ref = ref.keypoints[matches[:, 0]]
             d = depth_at(ref.depth, p_ref)
-            ok = (d > 0) & (d <= self.pnp_max_depth_m)
+            ok = (d > 0) & (d <= self.pnp.max_depth_m)
             points = backproject(p_ref[ok], d[ok], K)
         else:
             points = ref.points[matches[:, 0]]
             ok = np.isfinite(points[:, 0])
             points = points[ok]
-        found = solve_pnp(points, p_cur[ok], K, **self.pnp)
+        found = solve_pnp(points, p_cur[ok], K, threshold_px=self.pnp.threshold_px, iterations=self.pnp.iterations,
+                          min_inliers=self.min_inliers)
         if found is None:
             return None
         inliers = np.zeros(len(matches), dtype=bool)

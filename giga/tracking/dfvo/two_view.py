@@ -35,6 +35,43 @@ MIN_SIGMA_PX = 0.1
 ESTIMATORS = {"ransac": (cv2.RANSAC, cv2.RANSAC), "usac": (cv2.USAC_ACCURATE, cv2.USAC_FAST)}
 
 
+
+@dataclass(frozen=True)
+class TwoViewSettings:
+    """E against H by GRIC (``tracker.two_view``)."""
+
+    estimator: str = "usac"  # E and H: ransac (OpenCV RANSAC, the reference) | usac (LO-RANSAC with a final polish)
+    e_threshold_px: float = 0.2  # E inlier threshold (Sampson distance, px)
+    e_prob: float = 0.999
+    h_threshold_px: float = 1.0  # homography RANSAC threshold (px)
+    gric_sigma_px: float = 0.8  # match noise assumed by GRIC
+    # never | monocular | always: GRIC uses the matches' own noise (MAD of E's residuals) when below
+    # gric_sigma_px. Monocular: H there means PnP on the tracker's own, noisier structure, so H must
+    # win only on real degeneracy
+    gric_adaptive_sigma: str = "monocular"
+    min_cheirality_ratio: float = 0.1  # recoverPose must put more than this share of the matches in front of both
+
+    def __post_init__(self) -> None:
+        if self.estimator not in ESTIMATORS:
+            raise ValueError(f"estimator must be one of {sorted(ESTIMATORS)}, got {self.estimator!r}")
+        if self.gric_adaptive_sigma not in ("never", "monocular", "always"):
+            raise ValueError(f"gric_adaptive_sigma must be never, monocular or always, got "
+                             f"{self.gric_adaptive_sigma!r}")
+
+    def arguments(self) -> dict:
+        """Keyword arguments of ``estimate_two_view`` (all but ``adaptive_sigma``)."""
+        return dict(estimator=self.estimator, e_threshold_px=self.e_threshold_px, prob=self.e_prob,
+                    h_threshold_px=self.h_threshold_px, sigma_px=self.gric_sigma_px,
+                    min_cheirality_ratio=self.min_cheirality_ratio)
+
+
+@dataclass(frozen=True)
+class StructureSettings:
+    """Which matches of a pair become points (``tracker.structure``)."""
+
+    threshold_px: float = 1.0  # matches within this of the final epipolar geometry are triangulated
+    min_parallax_deg: float = 0.3  # points seen under a smaller angle are not used (their depth is mostly noise)
+
 def _homogeneous(pts: np.ndarray) -> np.ndarray:
     return np.hstack([pts, np.ones((len(pts), 1))])
 

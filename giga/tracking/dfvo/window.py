@@ -20,6 +20,26 @@ from giga.geometry import inverse, transform_points
 from giga.tracking.dfvo.bundle import bundle_adjust
 
 
+@dataclass(frozen=True)
+class WindowSettings:
+    """Bundle adjustment of recent keyframes, with depth=none (``tracker.window``)."""
+
+    size: int = 8  # keyframes and their tracks adjusted together (0: off)
+    fixed: int = 2  # the oldest ones are held fixed: they keep the gauge and the scale
+    iterations: int = 5  # Levenberg-Marquardt iterations per keyframe
+    huber_px: float = 1.5  # robust (Huber) reprojection loss beyond this
+    max_error_px: float = 3.0  # observations further off leave their track
+    # a new window keyframe once this much parallax has built up since the last (px): spaced by
+    # translation, not by the keyframe gate, which fires at every frame in a turn
+    parallax_px: float = 20.0
+
+    def __post_init__(self) -> None:
+        if self.size and (self.fixed < 2 or self.size <= self.fixed):
+            raise ValueError("window.fixed must be >= 2 (position, rotation and scale) and below window.size")
+
+    def window(self) -> KeyframeWindow:
+        return KeyframeWindow(self.size, self.fixed, self.iterations, self.huber_px, self.max_error_px)
+
 @dataclass
 class WindowKeyframe:
     odom_T_cam: np.ndarray  # [4, 4]

@@ -25,7 +25,7 @@ class OverlapGate:
 
     def __post_init__(self) -> None:
         if not 0 <= self.min_overlap <= 1 or self.translation < 0 or self.min_translation < 0 or self.max_interval < 0:
-            raise ValueError("keyframe gate: 0 <= keyframe_overlap <= 1 and non-negative translations and interval")
+            raise ValueError("0 <= min_overlap <= 1 and non-negative translations and interval are required")
 
     def reason(self, overlap: float, pose: np.ndarray, keyframe_pose: np.ndarray | None, median_depth: float,
                frames_since: int) -> str | None:

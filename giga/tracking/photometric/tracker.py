@@ -19,6 +19,7 @@ Diagnostics: model ("init" | "photometric" | "lost"), iterations, loss_initial, 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -29,13 +30,23 @@ from giga.geometry import inverse, is_finite_pose
 from giga.interfaces import Tracker
 from giga.mapping.views import render_intrinsics
 from giga.render.renderers import expected_depth
+from giga.settings import settings
 from giga.tracking.photometric.keyframes import OverlapGate
-from giga.tracking.photometric.landmarks import seed_landmarks
+from giga.tracking.photometric.landmarks import LandmarkSeeding, seed_landmarks
 from giga.tracking.photometric.loss import Target, covered, make_target, tracking_loss
 from giga.tracking.photometric.pose_update import in_camera_frame, moved, updated_pose
 from giga.types import Camera, DepthPrediction, Frame, Intrinsics, TrackingContext, TrackResult
 
 FIRST_POSES = ("identity", "gt")
+
+
+@dataclass(frozen=True)
+class PoseLearningRates:
+    """Adam's step sizes for the pose and the exposure (``tracker.lr``)."""
+
+    rotation: float = 0.003  # radians per step (MonoGS cam_rot_delta)
+    translation: float = 0.01  # tracker units (m with a metric depth model) per step
+    exposure: float = 0.01  # the affine brightness exp(a) * colour + b, with exposure=true
 
 
 class PhotometricTracker(Tracker, Stateful):
@@ -47,10 +58,8 @@ class PhotometricTracker(Tracker, Stateful):
         self,
         render_width: int = 160,
         iterations: int = 100,
-        lr_rotation: float = 0.003,
-        lr_translation: float = 0.01,
+        lr: PoseLearningRates = PoseLearningRates(),
         exposure: bool = True,
-        lr_exposure: float = 0.01,
         min_alpha: float = 0.5,
         min_gradient: float = 0.01,
         depth_weight: float = 0.05,
@@ -58,32 +67,25 @@ class PhotometricTracker(Tracker, Stateful):
         min_improvement: float = 1e-4,
         min_coverage: float = 0.1,
         first_pose: str = "identity",
-        keyframe_overlap: float = 0.9,
-        keyframe_translation: float = 0.08,
-        keyframe_min_translation: float = 0.05,
-        keyframe_max_interval: int = 10,
-        landmark_stride: int = 4,
-        initial_depth: float = 2.0,
-        initial_depth_noise: float = 0.1,
+        keyframes: OverlapGate = OverlapGate(),
+        landmarks: LandmarkSeeding = LandmarkSeeding(),
         seed: int = 0,
     ):
-        if render_width < 16 or iterations < 0 or patience < 1 or landmark_stride < 1:
-            raise ConfigError(f"tracker: render_width >= 16, iterations >= 0, patience >= 1 and landmark_stride >= 1"
-                              f" are required, got {render_width}, {iterations}, {patience}, {landmark_stride}")
+        if render_width < 16 or iterations < 0 or patience < 1:
+            raise ConfigError(f"tracker: render_width >= 16, iterations >= 0 and patience >= 1 are required, got "
+                              f"{render_width}, {iterations}, {patience}")
         if first_pose not in FIRST_POSES:
             raise ConfigError(f"tracker.first_pose must be one of {FIRST_POSES}, got {first_pose!r}")
-        if not (0 < min_alpha <= 1 and 0 <= depth_weight <= 1 and 0 <= min_coverage <= 1 and initial_depth > 0):
-            raise ConfigError("tracker: 0 < min_alpha <= 1, 0 <= depth_weight <= 1, 0 <= min_coverage <= 1 and "
-                              f"initial_depth > 0 are required, got {min_alpha}, {depth_weight}, {min_coverage}, "
-                              f"{initial_depth}")
+        if not (0 < min_alpha <= 1 and 0 <= depth_weight <= 1 and 0 <= min_coverage <= 1):
+            raise ConfigError("tracker: 0 < min_alpha <= 1, 0 <= depth_weight <= 1 and 0 <= min_coverage <= 1 are "
+                              f"required, got {min_alpha}, {depth_weight}, {min_coverage}")
         self.render_width, self.iterations = int(render_width), int(iterations)
-        self.lrs = (float(lr_rotation), float(lr_translation), float(lr_exposure))
+        self.lr = settings(PoseLearningRates, lr, "tracker.lr")
         self.exposure, self.min_alpha, self.min_gradient = bool(exposure), float(min_alpha), float(min_gradient)
         self.depth_weight, self.patience, self.min_improvement = float(depth_weight), int(patience), min_improvement
         self.min_coverage, self.first_pose = float(min_coverage), first_pose
-        self.gate = OverlapGate(keyframe_overlap, keyframe_translation, keyframe_min_translation, keyframe_max_interval)
-        self.landmark_stride, self.initial_depth = int(landmark_stride), float(initial_depth)
-        self.depth_noise = float(initial_depth_noise)
+        self.gate = settings(OverlapGate, keyframes, "tracker.keyframes")
+        self.landmarks = settings(LandmarkSeeding, landmarks, "tracker.landmarks")
         self.rng = np.random.default_rng(seed)
         self._velocity = np.eye(4)  # prev_T_cur of the last tracked frame
 
@@ -116,11 +118,11 @@ class PhotometricTracker(Tracker, Stateful):
         camera = Camera(np.eye(4), K)  # the Gaussians are in the predicted camera's frame
         phi = torch.zeros(3, dtype=torch.float64, requires_grad=True)
         t = torch.zeros(3, dtype=torch.float64, requires_grad=True)
-        groups = [{"params": [phi], "lr": self.lrs[0]}, {"params": [t], "lr": self.lrs[1]}]
+        groups = [{"params": [phi], "lr": self.lr.rotation}, {"params": [t], "lr": self.lr.translation}]
         exposure = None
         if self.exposure:
             exposure = torch.zeros(2, requires_grad=True)
-            groups.append({"params": [exposure], "lr": self.lrs[2]})
+            groups.append({"params": [exposure], "lr": self.lr.exposure})
         optimiser = torch.optim.Adam(groups)
         best = (np.inf, None, None)  # (loss, (phi, t), render)
         initial, stale, steps = None, 0, 0
@@ -165,8 +167,7 @@ class PhotometricTracker(Tracker, Stateful):
         reason = self.gate.reason(overlap, pose, context.keyframe_pose, median, since)
         landmarks = None
         if reason is not None and depth is None:  # the map's only source of new points
-            landmarks = seed_landmarks(out, K, self.landmark_stride, self.initial_depth, self.depth_noise,
-                                       self.min_alpha, self.rng)
+            landmarks = seed_landmarks(out, K, self.landmarks, self.min_alpha, self.rng)
         diag.update(overlap=overlap, median_depth=median if np.isfinite(median) else None, keyframe=reason is not None,
                     keyframe_reason=reason, tracking_lost=False, ms=1000.0 * (time.perf_counter() - start))
         return TrackResult(pose=pose, is_keyframe=reason is not None, landmarks=landmarks, diagnostics=diag)
