@@ -84,6 +84,8 @@ def test_a_fallback_keeps_the_overrides_it_has(tmp_path):
                                "tracker.min_matches?)"),
     (["eval.lpisp=false"], "(did you mean eval.lpips?)"),
     (["trackr=gt"], "giga's config has no setting trackr (did you mean tracker?)"),
+    (["tracker.window.sise=3"], "tracker.window.sise: tracker.window has no setting sise (did you mean "
+                                "tracker.window.size?)"),
 ])
 def test_a_misspelt_option_or_setting_is_one_line_with_the_closest_names(tmp_path, args, sentence):
     proc = run_cli("giga", *args, cwd=tmp_path)
@@ -91,6 +93,14 @@ def test_a_misspelt_option_or_setting_is_one_line_with_the_closest_names(tmp_pat
     (line,) = proc.stderr.strip().splitlines()
     assert line.startswith("giga: error: ") and sentence in line, line
     assert not (tmp_path / "outputs").exists()  # nothing started, no folder made
+
+
+def test_a_sweep_an_experiment_runs_as_a_multirun_is_left_to_hydra():
+    from giga.cli.overrides import override_problem
+
+    assert override_problem(["+experiment=ablation_decoder", "map_additions=none,all"]) is None
+    assert override_problem(["+experiment=ablation_lod", "map.lod.levels=3,1"]) is None
+    assert "did you mean map.lod.levels" in override_problem(["map.lod.levls=3"])
 
 
 @pytest.mark.parametrize(

@@ -1,4 +1,4 @@
-# GigaSLAM's hierarchical hash LoD map: sparse voxel anchors per level, decoded by shared MLPs; map.lod.levels=1 keeps only the finest level and no bands (Scaffold-GS-like).
+# GigaSLAM's hierarchical hash LoD map, the paper's exactly: sparse voxel anchors per level, decoded by shared MLPs; map.lod.levels=1 keeps only the finest level and no bands (Scaffold-GS-like).
 _target_: giga.mapping.hash_lod.HashLoDMap
 lod:
   voxel_sizes: [0.1, 0.25, 1.0, 5.0, 25.0] # metres per level, fine to coarse
@@ -10,9 +10,11 @@ decoder:
   feature_dim: 32
   appearance_dim: 64                       # per-keyframe appearance embedding (grows with the sequence)
   hidden_dim: 32                           # width of the decoder MLPs
-  initial_opacity: 0.5                     # the reference's 0.1 starts its stacked offsets faint; giga's start on pixels
+  initial_opacity: 0.1                     # of a new anchor's Gaussians (the reference's)
+  base_color: false                        # true: a base colour per Gaussian under the MLP's (giga's; hash_lod_cpu)
 insertion:
   pixel_subsample: 26                      # new anchors from 1 in this many valid depth pixels
+  patch_offsets: false                     # true: a new anchor's Gaussians start on the pixels around it (giga's; hash_lod_cpu); false: zero offsets, voxel-size scales
   coverage_alpha: 0.0                      # > 0: a keyframe adds points only where the map renders thinner than this (0: every new voxel, the paper)
   fill_landmarks: true                     # depth=none: draw from a depth map interpolated between the tracker's landmarks (false: the landmarks)
   sky_distance: 1000.0                     # metres: invalid pixels of a dense depth map (the synthetic sky) become points this far; 0: off
@@ -32,10 +34,8 @@ lr:                                        # Adam's learning rate per parameter 
   mlp_covariance: 0.004
   mlp_color: 0.008
   appearance: 0.05
-  base_color: 0.01                         # per-Gaussian base colour logits (giga's; the MLP's colour is added to them)
-  # per-keyframe exposure (log gain, bias), the first keyframe's fixed; slower than the reference's 0.01,
-  # since the decoded colours start grey and fast exposures soak up what the colours must learn
-  exposure: 0.001
+  base_color: 0.01                         # per-Gaussian base colour logits, with decoder.base_color
+  exposure: 0.01                           # per-keyframe exposure (log gain, bias), the first keyframe's fixed
 pages:
   resident_anchors: null                   # anchors kept in memory (null: all, the paper); beyond, the farthest go to disk
   distance: 400.0                          # ... but only those farther than this (m) from every camera at work; back within half

@@ -16,14 +16,16 @@ SKIPPED = ("-m", "--multirun", *OTHER_CONFIG)
 
 
 def override_problem(args: list[str]) -> str | None:
-    """Why giga's config cannot take the overrides in ``args``, or None (also for sweeps, ``-m``,
-    which Hydra expands job by job, and for another config than giga's)."""
+    """Why giga's config cannot take the overrides in ``args``, or None (also for sweeps, ``-m`` or
+    ``key=a,b``, which Hydra expands job by job, and for another config than giga's)."""
     from hydra.errors import ConfigCompositionException, MissingConfigException, OverrideParseException
 
     if any(a.partition("=")[0] in SKIPPED for a in args):
         return None
     overrides = [a for a in args if "=" in a and not a.startswith("-") and not override_key(a).startswith("hydra.")]
     try:
+        if _sweeps(overrides):  # a sweep an experiment makes a multirun (hydra.mode): Hydra expands it job by job
+            return None
         compose(overrides)
     except MissingConfigException as exc:
         return _missing_option(str(exc))
@@ -32,6 +34,12 @@ def override_problem(args: list[str]) -> str | None:
     except OverrideParseException as exc:
         return f"cannot read the overrides ({str(exc).splitlines()[0]}): write them as key=value"
     return None
+
+
+def _sweeps(overrides: list[str]) -> bool:
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    return any(o.is_sweep_override() for o in OverridesParser.create().parse_overrides(overrides))
 
 
 def compose(overrides: list[str]):

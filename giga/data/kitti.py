@@ -4,11 +4,13 @@ and ``root/poses/NN.txt``.
 ``calib.txt`` holds the rectified projections ``P0:`` .. ``P3:`` (12 numbers each); only the rows in use
 are required. The poses are world_T_cam of the left grey camera 0 (3x4 per line); for another camera
 they are moved onto it with the stereo offset read off its projection matrix. Without ``times.txt``
-the frames are 10 Hz apart.
+the frames are 10 Hz apart. ``camera: auto`` takes the left colour camera 2, which the paper renders,
+where the sequence has ``image_2``, and otherwise the grey camera 0, saying so.
 """
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +22,7 @@ from giga.data.trajectory import check_poses
 from giga.errors import DatasetError
 
 KITTI_FPS = 10.0
+log = logging.getLogger("giga")
 
 
 def rectified_offset(P_ref: np.ndarray, P_cam: np.ndarray) -> np.ndarray:
@@ -47,17 +50,27 @@ class KittiOdometry(SequenceDataset):
 
     name = "kitti"
 
-    def __init__(self, root, sequence="00", camera: int = 0, start: int = 0, end: int | None = None,
+    def __init__(self, root, sequence="00", camera: int | str = "auto", start: int = 0, end: int | None = None,
                  stride: int = 1):
         self.root = expand(root, "data.root")
         try:
             self.sequence = f"{int(sequence):02d}"
         except ValueError:
             raise DatasetError(f"data.sequence={sequence!r} is not a KITTI sequence number such as 00 or 06") from None
+        if camera == "auto":
+            camera = self._colour_if_there()
         if camera not in (0, 1, 2, 3):
-            raise DatasetError(f"data.camera={camera!r}: KITTI cameras are 0, 1 (grey) and 2, 3 (colour)")
+            raise DatasetError(f"data.camera={camera!r}: KITTI cameras are 0, 1 (grey) and 2, 3 (colour), or auto")
         self.camera = int(camera)
         super().__init__(start, end, stride)
+
+    def _colour_if_there(self) -> int:
+        folder = self.root / "sequences" / self.sequence
+        if (folder / "image_2").is_dir():
+            return 2
+        log.warning("KITTI %s has no colour camera (%s): using the grey camera 0, so renders are scored in grey "
+                    "(data.camera=0 says this is meant)", self.sequence, folder / "image_2")
+        return 0
 
     def _index(self) -> SequenceIndex:
         folder = self.root / "sequences" / self.sequence

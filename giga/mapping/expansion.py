@@ -34,6 +34,9 @@ class Insertion:
     """Where a keyframe adds to the map (``map.insertion``)."""
 
     pixel_subsample: int = 26  # new anchors from 1 in this many valid depth pixels
+    # giga's, not the paper's: a new anchor's Gaussians start on the pixels around the one that made it, about
+    # as wide as their gap (false: zero offsets and the voxel size as every scale, the reference's)
+    patch_offsets: bool = False
     coverage_alpha: float = 0.0  # > 0: only where the map renders thinner than this (0: every new voxel, the paper)
     fill_landmarks: bool = True  # depth=none: draw from a depth map interpolated between the tracker's landmarks
     sky_distance: float = 1000.0  # metres: invalid pixels of a dense depth map (the synthetic sky) this far; 0: off

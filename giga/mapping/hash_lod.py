@@ -7,10 +7,12 @@ offsets, its level and the keyframe that created it; shared MLPs (``AnchorDecode
 k Gaussians for a view. A view decodes only the anchors its LoD mask selects (``giga.mapping.lod``),
 and renders only the Gaussians whose opacity reaches the rasterisers' 1/255 (weaker ones change no
 pixel and get no gradient, so dropping them is exact; Scaffold-GS drops opacity <= 0). A new
-anchor's k Gaussians start on the k pixels around the pixel that made it, in their colours
-(``giga.mapping.patches``), each about as wide as the gap between those pixels; the offset scale is
-the spacing of the drawn points (the voxel size where that is larger), as Scaffold-GS sizes anchors
-by their neighbours' distance. With ``insertion.coverage_alpha`` > 0 a keyframe adds points only where the
+anchor starts as the reference's: zero offsets and feature, the voxel size as its scales. With
+``insertion.patch_offsets`` (giga's) its k Gaussians start on the k pixels around the pixel that
+made it (``giga.mapping.patches``; in their colours with ``decoder.base_color``), each about as wide
+as the gap between those pixels; the offset scale is then the spacing of the drawn points (the voxel
+size where that is larger), as Scaffold-GS sizes anchors by their neighbours' distance. With
+``insertion.coverage_alpha`` > 0 a keyframe adds points only where the
 map, rendered from it, is thinner than that alpha or lies more than ``COVERAGE_DEPTH`` behind the
 point (MonoGS's silhouette rule): the paper adds every new voxel, and since a voxel is finer than
 the drawn points' spacing, each keyframe would cover again what the map already draws. The render
@@ -22,8 +24,9 @@ After a loop correction each anchor moves with the correction T = T_new T_old^-1
 in batches; its offsets and scales follow T's rotation and scale as well (the reference moves only
 the anchor point, which distorts an anchor's Gaussians under a Sim(3) correction). Anchors are not
 snapped to voxel centres (that would move them by up to half a coarse voxel); the hash tables are
-rebuilt from their new voxels, and anchors of one level that now share a voxel are merged into one
-(parameters and Adam state averaged, the oldest creating keyframe kept); the reference keeps both.
+rebuilt from their new voxels, and of the anchors of one level that now share a voxel only the one
+optimised most often stays, whole with its Adam state: averaging them would mix offsets and colours
+learnt from different views, exactly what a correct loop brings together; the reference keeps both.
 
 With ``pages.resident_anchors`` (not the paper's: it keeps every anchor in memory) a long drive's map
 stays that size in memory: beyond it, the anchors farther than ``pages.distance`` from every camera
@@ -90,10 +93,8 @@ class AnchorLearningRates:
     mlp_covariance: float = 0.004
     mlp_color: float = 0.008
     appearance: float = 0.05
-    base_color: float = 0.01  # per-Gaussian base colour logits (giga's; the MLP's colour is added to them)
-    # per-keyframe exposure (log gain, bias), the first keyframe's fixed; slower than the reference's 0.01,
-    # since the decoded colours start grey and fast exposures soak up what the colours must learn
-    exposure: float = 0.001
+    base_color: float = 0.01  # per-Gaussian base colour logits, with decoder.base_color (giga's)
+    exposure: float = 0.01  # per-keyframe exposure (log gain, bias), the first keyframe's fixed
 
 
 class HashLoDMap(MapRepresentation, Stateful):
@@ -145,7 +146,7 @@ class HashLoDMap(MapRepresentation, Stateful):
         with torch.random.fork_rng(devices=[]):  # seeded decoder weights, the global generator untouched
             torch.manual_seed(seed)
             net = AnchorDecoder(decoder.feature_dim, decoder.n_offsets, decoder.appearance_dim, decoder.hidden_dim,
-                                decoder.initial_opacity)
+                                decoder.initial_opacity, decoder.base_color)
         self.decoder = net.to(self.device)
         self.params = ParamSet()
         f32 = dict(dtype=torch.float32, device=self.device)
@@ -153,7 +154,9 @@ class HashLoDMap(MapRepresentation, Stateful):
         self.params.add("offset", torch.zeros(0, self.k, 3, **f32), lr.offset, "anchor")
         self.params.add("feature", torch.zeros(0, self.feature_dim, **f32), lr.feature, "anchor")
         self.params.add("scaling", torch.zeros(0, 6, **f32), lr.scaling, "anchor")
-        self.params.add("base_color", torch.zeros(0, self.k, 3, **f32), lr.base_color, "anchor")  # logits
+        self.base_color = decoder.base_color
+        if self.base_color:
+            self.params.add("base_color", torch.zeros(0, self.k, 3, **f32), lr.base_color, "anchor")  # logits
         for part, rate in (("opacity", lr.mlp_opacity), ("covariance", lr.mlp_covariance), ("color", lr.mlp_color)):
             for name, p in getattr(self.decoder, part).named_parameters():
                 self.params.add(f"mlp_{part}.{name}", p, rate)
@@ -187,8 +190,10 @@ class HashLoDMap(MapRepresentation, Stateful):
                 continue
             _, is_new = self._tables[level].insert(coords)
             new = np.flatnonzero(take)[is_new]
-            if len(new):
+            if len(new) and ins.patch_offsets:
                 self._add_patch_anchors(points, new, (coords[is_new] + 0.5) * eps, level, keyframe, image)
+            elif len(new):
+                self._add_anchors((coords[is_new] + 0.5) * eps, level, keyframe.id)
 
     def _uncovered(self, view: View, points: Points) -> np.ndarray:
         """[N] bool: the map renders ``points``' pixels thinner than ``insertion.coverage_alpha``, or farther than
@@ -234,7 +239,8 @@ class HashLoDMap(MapRepresentation, Stateful):
         self.params.append("offset", torch.as_tensor(offsets, **f32))
         self.params.append("feature", torch.zeros(n, self.feature_dim, **f32))
         self.params.append("scaling", torch.as_tensor(log_scale, **f32))
-        self.params.append("base_color", torch.logit(torch.as_tensor(colors, **f32).clamp(0.01, 0.99)))
+        if self.base_color:
+            self.params.append("base_color", torch.logit(torch.as_tensor(colors, **f32).clamp(0.01, 0.99)))
 
     # -- decoding ----------------------------------------------------------------------------------
     def _radius(self, idx: torch.Tensor) -> torch.Tensor:
@@ -260,7 +266,8 @@ class HashLoDMap(MapRepresentation, Stateful):
         level = self.levels[idx].float() / max(len(self.voxel_sizes) - 1, 1)
         appearance = appearance.expand(len(idx), -1)
         opacity, factor, quats, colors = self.decoder(self.params["feature"][idx], delta / distance[:, None],
-                                                      distance, level, appearance, self.params["base_color"][idx])
+                                                      distance, level, appearance,
+                                                      self.params["base_color"][idx] if self.base_color else None)
         s = torch.exp(self.params["scaling"][idx])  # [n, 6]
         means = pos[:, None] + self.params["offset"][idx] * s[:, None, :3]  # [n, k, 3]
         scales = s[:, None, 3:] * factor  # [n, k, 3]
@@ -356,7 +363,7 @@ class HashLoDMap(MapRepresentation, Stateful):
         self.params.set_rows("offset", idx, offset)
 
     def _revoxelise(self) -> None:
-        """Rebuild every level's hash table from the anchors' voxels; merge anchors sharing one."""
+        """Rebuild every level's hash table from the anchors' voxels; of anchors sharing one, keep one."""
         group = torch.empty(len(self.positions), dtype=torch.int64, device=self.device)
         self._tables, n_groups = [], 0
         for level, eps in enumerate(self.voxel_sizes):
@@ -368,14 +375,18 @@ class HashLoDMap(MapRepresentation, Stateful):
             n_groups += len(table)
             table.insert(self._pages.voxels(level, eps))  # taken by anchors on disk
             self._tables.append(table)
-        if n_groups == len(self.positions):
-            return
-        counts = torch.bincount(group, minlength=n_groups).to(torch.float32)[:, None]
-        self.positions = torch.zeros(n_groups, 3, device=self.device).index_add_(0, group, self.positions) / counts
-        first = torch.full((n_groups,), torch.iinfo(torch.int64).max, dtype=torch.int64, device=self.device)
-        self.keyframe_ids = first.scatter_reduce(0, group, self.keyframe_ids, "amin")
-        self.levels = torch.zeros(n_groups, dtype=torch.int64, device=self.device).scatter_(0, group, self.levels)
-        self.params.merge("anchor", group, n_groups)
+        if n_groups < len(self.positions):
+            self._keep_rows(self._best_observed(group))
+
+    def _best_observed(self, group: torch.Tensor) -> torch.Tensor:
+        """Of each group of anchors sharing a voxel, the row of the one optimised most often (its Adam
+        steps; on a tie the oldest keyframe's), ascending: kept whole, with its state, instead of a mix
+        of anchors learnt from different views."""
+        steps = self.params.steps("feature").cpu().numpy()
+        made, g = self.keyframe_ids.cpu().numpy(), group.cpu().numpy()
+        order = np.lexsort((np.arange(len(g)), made, -steps, g))
+        first = np.r_[True, g[order][1:] != g[order][:-1]]
+        return torch.as_tensor(np.sort(order[first]), device=self.device)
 
     # -- figures and export ------------------------------------------------------------------------
     def stats(self) -> dict[str, Any]:

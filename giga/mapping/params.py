@@ -37,12 +37,6 @@ def _leaf(x: torch.Tensor) -> torch.Tensor:
     return x.detach().clone().requires_grad_(True)
 
 
-def _mean_rows(x: torch.Tensor, group: torch.Tensor, counts: torch.Tensor) -> torch.Tensor:
-    """[N, ...] rows -> [G, ...] mean per group."""
-    out = torch.zeros((len(counts), *x.shape[1:]), dtype=x.dtype, device=x.device).index_add_(0, group, x)
-    return out / counts.view(-1, *([1] * (x.dim() - 1))).to(x.dtype)
-
-
 class ParamSet(Stateful):
     """Named tensors optimised by Adam (eps 1e-15 by default, as the reference)."""
 
@@ -91,17 +85,9 @@ class ParamSet(Stateful):
         e.value = value[:end].detach().requires_grad_(True)  # a leaf on the buffer's memory
         e.m, e.v, e.t = m[:end], v[:end], t[:end]
 
-    def merge(self, space: str, group: torch.Tensor, n_groups: int) -> None:
-        """Replace the rows of every tensor of ``space`` by the mean of each group (values and
-        moments; the step count is the members' largest). ``group`` [N] int64 in [0, n_groups)."""
-        counts = torch.bincount(group, minlength=n_groups)
-        for e in self._entries.values():
-            if e.space != space:
-                continue
-            e.value, e.buffers = _leaf(_mean_rows(e.value.detach(), group, counts)), None
-            e.m, e.v = _mean_rows(e.m, group, counts), _mean_rows(e.v, group, counts)
-            t = torch.zeros(n_groups, dtype=e.t.dtype, device=e.t.device)
-            e.t = t.scatter_reduce_(0, group, e.t, "amax", include_self=False)
+    def steps(self, name: str) -> torch.Tensor:
+        """[N] Adam steps of each row of ``name`` (the times it was optimised)."""
+        return self._entries[name].t
 
     def names(self, space: str) -> list[str]:
         """The tensors of row space ``space``."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 import inspect
 import json
 import logging
+import shutil
 from pathlib import Path
 
 import cv2
@@ -75,7 +76,7 @@ def kitti(tmp_path: Path) -> Path:
 
 
 def test_kitti_frames_intrinsics_gt_and_10hz_times(kitti):
-    ds = KittiOdometry(kitti, sequence=0)
+    ds = KittiOdometry(kitti, sequence=0, camera=0)
     assert len(ds) == 6 and ds.name == "kitti"
     assert (ds.intrinsics.fx, ds.intrinsics.fy, ds.intrinsics.cx, ds.intrinsics.cy) == pytest.approx((FX, FY, CX, CY))
     assert (ds.intrinsics.width, ds.intrinsics.height) == (W, H)
@@ -90,7 +91,7 @@ def test_kitti_frames_intrinsics_gt_and_10hz_times(kitti):
 
 def test_kitti_selection_and_times_file(kitti):
     (kitti / "sequences" / "00" / "times.txt").write_text("\n".join(f"{0.1 * i + 5:.6e}" for i in range(6)))
-    ds = KittiOdometry(kitti, sequence="00", start=1, end=5, stride=2)
+    ds = KittiOdometry(kitti, sequence="00", camera=0, start=1, end=5, stride=2)
     assert len(ds) == 2
     np.testing.assert_allclose(ds.timestamps, [5.1, 5.3])
     np.testing.assert_allclose(ds.gt_poses[:, :3, 3], translations(6)[[1, 3]])
@@ -106,9 +107,17 @@ def test_kitti_camera2_poses_move_onto_the_colour_camera(kitti):
     np.testing.assert_allclose(ds.gt_poses[:, :3, :3], np.tile(np.eye(3), (6, 1, 1)))
 
 
+def test_kitti_auto_camera_is_the_colour_one_where_it_exists_and_says_when_it_is_not(kitti, caplog):
+    assert KittiOdometry(kitti).camera == 2
+    shutil.rmtree(kitti / "sequences" / "00" / "image_2")
+    with caplog.at_level(logging.WARNING, logger="giga"):
+        assert KittiOdometry(kitti).camera == 0
+    assert "no colour camera" in caplog.text and "data.camera=0" in caplog.text
+
+
 def test_kitti_corrupt_image_is_skipped(kitti):
     corrupt(kitti / "sequences" / "00" / "image_0" / "000002.png")
-    ds = KittiOdometry(kitti)
+    ds = KittiOdometry(kitti, camera=0)
     frames = list(ds)
     assert [f.index for f in frames] == [0, 1, 3, 4, 5]
     assert len(ds.skipped_frames) == 1 and ds.skipped_frames[0].endswith("000002.png")
@@ -147,7 +156,7 @@ def test_kitti_bad_inputs(kitti, tmp_path):
     (kitti / "poses" / "00.txt").unlink()
     write_images(kitti / "sequences" / "00" / "image_0", ["000003.png"], size=(40, 24))
     with pytest.raises(DatasetError, match="000003.png is 40x24"):
-        KittiOdometry(kitti)
+        KittiOdometry(kitti, camera=0)
     (kitti / "sequences" / "00" / "calib.txt").unlink()
     with pytest.raises(DatasetError, match="calib.txt"):
         KittiOdometry(kitti)
@@ -191,9 +200,9 @@ def test_empty_image_folder_and_bad_selection(kitti):
     with pytest.raises(DatasetError, match="image_2 holds no images"):
         KittiOdometry(kitti, camera=2)
     with pytest.raises(DatasetError, match="data.start"):
-        KittiOdometry(kitti, start=6)
+        KittiOdometry(kitti, camera=0, start=6)
     with pytest.raises(DatasetError, match="data.stride"):
-        KittiOdometry(kitti, stride=0)
+        KittiOdometry(kitti, camera=0, stride=0)
 
 
 # ----------------------------------------------------------------------------------------- KITTI-360

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
+from omegaconf import OmegaConf
 
 from giga.errors import ConfigError
 from giga.geometry import make_pose, so3_exp
@@ -35,6 +37,16 @@ def one_torch_thread():
     torch.set_num_threads(1)
     yield
     torch.set_num_threads(n)
+
+
+_CPU_PRESET = OmegaConf.load(Path(__file__).parents[2] / "conf" / "map" / "hash_lod_cpu.yaml")
+#: giga's additions to the paper's map that draw a new anchor at once, as the CPU preset turns them on
+ADDITIONS = {"decoder": dict(_CPU_PRESET.decoder), "insertion": {"patch_offsets": _CPU_PRESET.insertion.patch_offsets}}
+
+
+def with_additions(**insertion) -> dict:
+    """Keyword settings of a map with giga's additions, and these ``insertion`` settings."""
+    return {"decoder": ADDITIONS["decoder"], "insertion": {**ADDITIONS["insertion"], **insertion}}
 
 
 def make_map(**kwargs) -> HashLoDMap:
@@ -216,9 +228,10 @@ def test_sim3_update_scales_anchors():
     assert torch.allclose(torch.exp(m.params["scaling"]), torch.full((1, 6), 0.2), atol=1e-6)
 
 
-def test_pose_update_merges_anchors_that_meet():
+def test_pose_update_keeps_the_better_observed_of_anchors_that_meet():
     """Keyframe 1 sees keyframe 0's street from a pose 50 m off (a multiple of every voxel size);
-    the correction puts it back, so its anchors fall into keyframe 0's voxels and merge."""
+    the correction puts it back, so its anchors fall into keyframe 0's voxels: of two anchors in one
+    voxel the one optimised more often stays, whole (its feature, steps and creating keyframe)."""
     kf0 = keyframes()[0]
     shift = make_pose(np.eye(3), [50.0, 0.0, 0.0])
     kf1 = dataclasses.replace(kf0, id=1, pose=shift @ kf0.pose)
@@ -228,23 +241,32 @@ def test_pose_update_merges_anchors_that_meet():
     n0 = m.stats()["n_anchors"]
     m.insert(kf1)
     m.params.set_rows("feature", slice(n0, None), torch.full((1,), 3.0))
+    steps = m.params.steps("feature")
+    steps[:n0], steps[n0:] = 5, 2  # keyframe 0's anchors were optimised more often than keyframe 1's ...
+    steps[n0::2] = 9  # ... but for every other one of keyframe 1's
     assert m.stats()["n_anchors"] > n0
     reference = make_map()  # the same two keyframes inserted where they belong
     reference.insert(kf0)
     reference.insert(dataclasses.replace(kf0, id=1))
-    n_before = m.stats()["n_anchors"]
+    alone = make_map()
+    alone.insert(kf0)
     m.apply_pose_updates(PoseUpdates((1,), kf1.pose[None], kf0.pose[None]))
     assert m.stats()["n_anchors_per_level"] == reference.stats()["n_anchors_per_level"]
 
-    def voxels(map_, level):
+    def voxels(map_, level, rows=None):
         eps = map_.voxel_sizes[level]
-        return {tuple(c) for c in np.floor(map_.positions[map_.levels == level].numpy() / eps).astype(int)}
+        keep = map_.levels == level if rows is None else (map_.levels == level) & rows
+        return {tuple(c) for c in np.floor(map_.positions[keep].numpy() / eps).astype(int)}
 
     assert all(voxels(m, lvl) == voxels(reference, lvl) for lvl in range(5))
-    feature = m.params["feature"].detach()[:, 0]
-    assert set(np.round(feature.numpy(), 4).tolist()) == {1.0, 2.0, 3.0}  # shared voxels average 1 and 3
-    assert int((feature == 2.0).sum()) == n_before - m.stats()["n_anchors"]  # one merge per shared voxel
-    assert set(m.keyframe_ids[feature == 2.0].tolist()) == {0}  # a merged anchor keeps the oldest keyframe
+    feature, steps = m.params["feature"].detach()[:, 0], m.params.steps("feature")
+    assert set(np.round(feature.numpy(), 4).tolist()) == {1.0, 3.0}  # nothing averaged
+    assert torch.equal(m.keyframe_ids[feature == 3.0].unique(), torch.tensor([1]))  # kept whole
+    assert set(steps[feature == 1.0].tolist()) == {5} and set(steps[feature == 3.0].tolist()) == {2, 9}
+    for level in range(5):  # where keyframe 0 had an anchor, only one of keyframe 1's with more steps replaced it
+        shared = voxels(m, level, feature == 3.0) & voxels(alone, level)
+        assert shared <= voxels(m, level, (feature == 3.0) & (steps == 9))
+    assert len(set().union(*(voxels(m, lvl, feature == 3.0) & voxels(alone, lvl) for lvl in range(5)))) > 0
     # The rebuilt tables hold every voxel: keyframe 1's points, now where they belong, add nothing.
     m.insert(dataclasses.replace(kf0, id=1))
     assert m.stats()["n_anchors"] == reference.stats()["n_anchors"]
@@ -357,10 +379,12 @@ def test_edge_aware_smoothness_is_free_across_edges():
     assert float(edge_aware_smoothness(depth, edges)) == 0.0
 
 
-def test_mapping_reduces_the_photometric_error():
+@pytest.mark.parametrize("additions, l1_ratio, psnr_gain", [(False, 0.9, 2.0), (True, 0.6, 3.0)],
+                         ids=["paper", "giga_additions"])
+def test_mapping_reduces_the_photometric_error(additions, l1_ratio, psnr_gain):
     kfs = keyframes(n=8, step=2)
     renderer = available_renderer()
-    m = make_map(iterations=40, loss={"dssim": 0.2, "smooth": 1e-3})
+    m = make_map(iterations=40, loss={"dssim": 0.2, "smooth": 1e-3}, **(with_additions() if additions else {}))
     for kf in kfs:
         m.insert(kf)
     l1_before, psnr_before = photometric(m, renderer, kfs, m.render_width)
@@ -370,7 +394,7 @@ def test_mapping_reduces_the_photometric_error():
           f"{result['iterations']} steps: L1 {l1_before:.3f} -> {l1_after:.3f}, "
           f"PSNR {psnr_before:.2f} -> {psnr_after:.2f} dB, {result['s_per_iteration']:.3f} s/step")
     assert result["rolled_back"] == 0 and result["loss"] < result["loss_first"]
-    assert l1_after < 0.6 * l1_before and psnr_after > psnr_before + 3.0
+    assert l1_after < l1_ratio * l1_before and psnr_after > psnr_before + psnr_gain
     m.refine_iterations = 5
     refined = m.refine(kfs, renderer)
     assert refined["iterations"] == 5 and m.params.all_finite()

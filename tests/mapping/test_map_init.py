@@ -7,7 +7,13 @@ import dataclasses
 
 import numpy as np
 import torch
-from test_hash_lod import available_renderer, keyframes, one_torch_thread, photometric  # noqa: F401 (autouse)
+from test_hash_lod import (  # noqa: F401 (one_torch_thread: autouse)
+    available_renderer,
+    keyframes,
+    one_torch_thread,
+    photometric,
+    with_additions,
+)
 
 from giga.mapping.expansion import keyframe_points
 from giga.mapping.fitting import torch_threads
@@ -38,10 +44,13 @@ def test_patches_do_not_cross_depth_edges():
 
 def test_a_new_anchor_draws_its_pixels_before_any_step():
     kfs = keyframes(n=2, step=1)[:1]
-    m = HashLoDMap(device="cpu", insertion={"sky_distance": 1000.0})
-    m.insert(kfs[0])
-    _, psnr = photometric(m, available_renderer(), kfs, m.render_width)
-    assert psnr > 17.0, psnr  # grey anchors with k Gaussians on their centres (the reference) give ~12 dB
+    psnr = {}
+    for name, settings in (("paper", {}), ("giga", with_additions())):
+        m = HashLoDMap(device="cpu", **settings)
+        m.insert(kfs[0])
+        psnr[name] = photometric(m, available_renderer(), kfs, m.render_width)[1]
+    # the reference's start: faint anchors with k Gaussians on their centres, in the MLP's colour
+    assert psnr["giga"] > 17.0 and psnr["paper"] < psnr["giga"] - 3.0, psnr
 
 
 def test_sky_becomes_far_points_only_in_dense_depth():
@@ -76,7 +85,7 @@ def test_coverage_alpha_adds_only_what_the_map_does_not_draw():
     renderer = available_renderer()
     counts = []
     for coverage in (0.0, 0.5):
-        m = HashLoDMap(device="cpu", iterations=1, insertion={"coverage_alpha": coverage})
+        m = HashLoDMap(device="cpu", iterations=1, **with_additions(coverage_alpha=coverage))
         m.insert(kfs[0])
         m.optimize(kfs[:1], renderer)
         before = m.stats()["n_anchors"]

@@ -199,3 +199,15 @@ def test_backend_rejects_a_missing_weight_path(module, cls, key, tmp_path):
     missing = str(tmp_path / "gone.pth")
     with pytest.raises(ConfigError, match=re.escape(f"tracker.features.{key}='{missing}'")):
         getattr(importlib.import_module(module), cls)(device="cpu", **{key: missing})
+
+
+def test_resize_max_auto_is_a_cpu_budget_and_full_size_on_cuda():
+    import torch
+
+    from giga.tracking.features.resize import CPU_RESIZE_MAX, check_resize_max
+
+    assert check_resize_max("auto", torch.device("cpu")) == CPU_RESIZE_MAX
+    assert check_resize_max("auto", torch.device("cuda")) is None  # the paper's full-size DISK
+    assert check_resize_max(800, torch.device("cuda")) == 800
+    with pytest.raises(ValueError, match="resize_max must be null or an integer"):
+        check_resize_max("auto")  # a backend without a device has no auto

@@ -37,14 +37,16 @@ LIGHTGLUE_WEIGHTS = WeightFile(
 class DiskLightGlue(LightGlueBackend):
     """DISK ("depth" weights) and LightGlue for DISK, on ``device``.
 
-    The image (downscaled first with ``resize_max``) is zero-padded to a multiple of 16 for DISK's
-    U-Net, no keypoint lands in the padding, and keypoints are reported in the original pixels.
+    The image (downscaled first with ``resize_max``; "auto": to ``resize.CPU_RESIZE_MAX`` on a CPU, where
+    full size costs more time and gives no more accuracy, and at full size on CUDA, as the paper) is
+    zero-padded to a multiple of 16 for DISK's U-Net, no keypoint lands in the padding, and keypoints
+    are reported in the original pixels.
     ``mixed_precision`` (see ``use_mixed_precision``) runs both networks under autocast: on this
     project's AMX CPUs bfloat16 halves DISK's time at the same pose accuracy.
     """
 
     def __init__(self, max_keypoints: int = 2048, device: str = "auto", disk_weights: str | None = None,
-                 lightglue_weights: str | None = None, resize_max: int | None = 640,
+                 lightglue_weights: str | None = None, resize_max: int | str | None = "auto",
                  detection_threshold: float = 0.0, nms_window: int = 5, match_threshold: float = 0.1,
                  depth_confidence: float = 0.95, width_confidence: float | str = "auto",
                  mixed_precision: bool | str = "auto"):
@@ -52,9 +54,9 @@ class DiskLightGlue(LightGlueBackend):
 
         if max_keypoints < 1:
             raise ValueError(f"max_keypoints must be >= 1, got {max_keypoints}")
-        self.max_keypoints, self.resize_max = int(max_keypoints), check_resize_max(resize_max)
-        self.detection_threshold, self.nms_window = detection_threshold, nms_window
         self.device = resolve_device(device)
+        self.max_keypoints, self.resize_max = int(max_keypoints), check_resize_max(resize_max, self.device)
+        self.detection_threshold, self.nms_window = detection_threshold, nms_window
         self.mixed_precision = use_mixed_precision(mixed_precision, self.device)
 
         disk_path = resolve_weights(DISK_WEIGHTS, disk_weights)

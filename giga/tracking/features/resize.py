@@ -7,12 +7,22 @@ speak the caller's pixel coordinates.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import cv2
 import numpy as np
 
+if TYPE_CHECKING:
+    import torch
 
-def check_resize_max(resize_max: int | None) -> int | None:
-    if resize_max is not None and (int(resize_max) != resize_max or resize_max < 16):
+CPU_RESIZE_MAX = 640  # the longer side features are extracted at on a CPU with resize_max: auto
+
+
+def check_resize_max(resize_max: int | str | None, device: torch.device | None = None) -> int | None:
+    """The longer side to extract at (None: full size); "auto" is ``CPU_RESIZE_MAX`` on a CPU, full size on CUDA."""
+    if resize_max == "auto" and device is not None:
+        return CPU_RESIZE_MAX if device.type == "cpu" else None
+    if resize_max is not None and (isinstance(resize_max, str) or int(resize_max) != resize_max or resize_max < 16):
         raise ValueError(f"resize_max must be null or an integer >= 16 (the longer image side), got {resize_max}")
     return None if resize_max is None else int(resize_max)
 

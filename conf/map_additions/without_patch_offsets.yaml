@@ -1,0 +1,10 @@
+# @package map
+# giga's additions to the paper's map (+experiment=ablation_decoder): every one but patch_offsets.
+insertion:
+  patch_offsets: false
+  coverage_alpha: 0.5
+decoder:
+  base_color: true
+  initial_opacity: 0.5
+lr:
+  exposure: 0.001
