@@ -34,16 +34,16 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _page(port: int, seconds: float, abrupt: bool = False) -> list[dict]:
-    """The messages a browser page receives in ``seconds`` after connecting; ``abrupt``: then it vanishes
-    without closing the connection (a tab killed, a laptop lid shut)."""
+def _page(port: int, seconds: float, abrupt: bool = False, until=None) -> list[dict]:
+    """The messages a browser page receives in ``seconds`` after connecting, or until ``until(messages)``
+    holds; ``abrupt``: then it vanishes without closing the connection (a tab killed, a laptop lid shut)."""
     received = []
     with connect(f"ws://127.0.0.1:{port}", subprotocols=[f"viser-v{viser.__version__}"], max_size=None) as ws:
         if abrupt:
             ws.socket.shutdown(socket.SHUT_RDWR)
             return received
         end = time.monotonic() + seconds
-        while (left := end - time.monotonic()) > 0:
+        while (left := end - time.monotonic()) > 0 and not (until and until(received)):
             try:
                 raw = ws.recv(timeout=left)
             except TimeoutError:
@@ -134,16 +134,19 @@ def test_a_loop_closure_is_drawn_and_the_frustums_stand_at_the_final_poses(tmp_p
     args = [str(BIN / "giga"), *ORACLE, *NO_MAP, "loop=gt_proximity", "backend=sim3", "data.width=160",
             "data.height=48", "viewer=viser", f"viewer.port={port}", f"hydra.run.dir={tmp_path}/run"]
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    run_dir = tmp_path / "run"
     try:
         assert any("serving the final state" in line for line in iter(proc.stdout.readline, ""))
-        final = _page(port, 3.0)
+        _, keyframes = read_trajectory(run_dir / "keyframes.txt", "tum")  # written before the page serves
+        names = {f"/keyframes/{i:06d}" for i in range(len(keyframes))}
+        # the page's whole state, however long a loaded machine takes to send it
+        final = _page(port, 30.0, until=lambda m: names <= _names(m, "SetPositionMessage")
+                      and "/loops" in _names(m, "LineSegmentsMessage"))
     finally:
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=30)
-    run_dir = tmp_path / "run"
     assert json.loads((run_dir / "metrics.json").read_text())["n_loops"] >= 1
     assert "/loops" in _names(final, "LineSegmentsMessage")
-    _, keyframes = read_trajectory(run_dir / "keyframes.txt", "tum")
     positions = {m["name"]: m["position"] for m in final if m.get("type") == "SetPositionMessage"}
     for i, pose in enumerate(keyframes):  # after the backend's corrections (small here: true poses)
         assert np.allclose(positions[f"/keyframes/{i:06d}"], pose[:3, 3], atol=1e-4)

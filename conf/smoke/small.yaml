@@ -1,0 +1,10 @@
+# @package _global_
+# +smoke=small: an experiment in small, to check on a CPU in a minute that it runs and reports (CI runs
+# the ablations this way; tests/test_experiments_smoke.py): 24 frames of the embedded street at 160x48
+# and no LPIPS. Its figures mean nothing; the experiment's own settings are otherwise kept.
+data:
+  n_frames: 24
+  width: 160
+  height: 48
+eval:
+  lpips: false
