@@ -181,7 +181,7 @@ class HashLoDMap(MapRepresentation, Stateful):
         view = self._views.view(keyframe)
         if ins.coverage_alpha > 0 and self._renderer is not None and len(self.positions):
             points = points.take(self._uncovered(view, points))
-        image = view.image.cpu().numpy()
+        image = view.image.cpu().numpy() if ins.patch_offsets else None  # the patches' colours
         distance = np.linalg.norm(points.world - keyframe.pose[:3, 3], axis=1)
         for level, take in enumerate(level_of_points(distance, np.asarray(self.bands), self.band_slack)):
             eps = self.voxel_sizes[level]
@@ -189,11 +189,13 @@ class HashLoDMap(MapRepresentation, Stateful):
             if not len(coords):
                 continue
             _, is_new = self._tables[level].insert(coords)
-            new = np.flatnonzero(take)[is_new]
-            if len(new) and ins.patch_offsets:
-                self._add_patch_anchors(points, new, (coords[is_new] + 0.5) * eps, level, keyframe, image)
-            elif len(new):
-                self._add_anchors((coords[is_new] + 0.5) * eps, level, keyframe.id)
+            new, centres = np.flatnonzero(take)[is_new], (coords[is_new] + 0.5) * eps
+            if not len(new):
+                continue
+            if ins.patch_offsets:
+                self._add_patch_anchors(points, new, centres, level, keyframe, image)
+            else:
+                self._add_anchors(centres, level, keyframe.id)
 
     def _uncovered(self, view: View, points: Points) -> np.ndarray:
         """[N] bool: the map renders ``points``' pixels thinner than ``insertion.coverage_alpha``, or farther than
