@@ -140,14 +140,16 @@ def test_a_loop_closure_is_drawn_and_the_frustums_stand_at_the_final_poses(tmp_p
         _, keyframes = read_trajectory(run_dir / "keyframes.txt", "tum")  # written before the page serves
         names = {f"/keyframes/{i:06d}" for i in range(len(keyframes))}
         # the page's whole state, however long a loaded machine takes to send it
-        final = _page(port, 30.0, until=lambda m: names <= _names(m, "SetPositionMessage")
+        final = _page(port, 30.0, until=lambda m: names <= _names(m, "CameraFrustumMessage")
                       and "/loops" in _names(m, "LineSegmentsMessage"))
     finally:
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=30)
     assert json.loads((run_dir / "metrics.json").read_text())["n_loops"] >= 1
     assert "/loops" in _names(final, "LineSegmentsMessage")
-    positions = {m["name"]: m["position"] for m in final if m.get("type") == "SetPositionMessage"}
+    # viser sends no position for a node created at its default, the origin (keyframe 0 may stand there)
+    positions = {name: (0.0, 0.0, 0.0) for name in _names(final, "CameraFrustumMessage")}
+    positions.update({m["name"]: m["position"] for m in final if m.get("type") == "SetPositionMessage"})
     for i, pose in enumerate(keyframes):  # after the backend's corrections (small here: true poses)
         assert np.allclose(positions[f"/keyframes/{i:06d}"], pose[:3, 3], atol=1e-4)
 
