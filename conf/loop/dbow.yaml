@@ -1,7 +1,7 @@
 # Bag-of-words loop detection (DBoW2-style, pure Python) with geometric verification; runs on a
 # background thread beside tracking. The authors' defaults where they give one.
 _target_: giga.loop.dbow.DBoWLoopDetector
-vocabulary: null          # a .npz from `giga-vocab`; null: giga's own, trained from its synthetic street and cached
+vocabulary: null          # a .npz from `giga-vocab` or a DBoW2 .txt (ORB-SLAM's ORBvoc.txt); null: giga's own, cached
 vocabulary_k: 10          # built-in vocabulary: branching factor of the tree (DBoW2's usual 10)
 vocabulary_depth: 4       # built-in vocabulary: levels (10^4 words at most; trained in seconds)
 orb:                      # ORB features of a keyframe, for its words and its verification

@@ -1,11 +1,13 @@
-"""``giga-vocab``: train a loop-closure vocabulary from image folders.
+"""``giga-vocab``: train a loop-closure vocabulary from image folders, or convert one.
 
     giga-vocab FOLDER [FOLDER ...] -o vocab.npz [-k 10] [-L 5] [--max-images 2000] [--max-features 500]
+    giga-vocab --from ORBvoc.txt -o vocab.npz      (or --from vocab.npz -o ORBvoc.txt)
 
 Images (*.png, *.jpg, *.jpeg, searched recursively) are spread evenly over the folders' sorted
 files when there are more than ``--max-images``; ORB features are extracted as ``loop=dbow`` does
-(half size, not below 480 px wide). Use the file with ``giga loop=dbow loop.vocabulary=vocab.npz``.
-User errors: one line on stderr, exit status 2.
+(half size, not below 480 px wide). The output's suffix picks its format: ``.npz`` is giga's,
+``.txt`` is DBoW2's text format, which ORB-SLAM2/3 load as their ``ORBvoc.txt``. Use either with
+``giga loop=dbow loop.vocabulary=FILE``. User errors: one line on stderr, exit status 2.
 """
 
 from __future__ import annotations
@@ -38,8 +40,9 @@ def find_images(folders: list[str]) -> list[Path]:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="giga-vocab", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("folders", nargs="+", help="folders of training images (searched recursively)")
-    p.add_argument("-o", "--output", required=True, help="vocabulary file to write (.npz)")
+    p.add_argument("folders", nargs="*", help="folders of training images (searched recursively)")
+    p.add_argument("--from", dest="source", help="convert this vocabulary (.npz or DBoW2 .txt) instead of training")
+    p.add_argument("-o", "--output", required=True, help="vocabulary file to write: .npz (giga) or .txt (DBoW2 text)")
     p.add_argument("-k", type=int, default=10, help="branching factor of the tree (default 10)")
     p.add_argument("-L", "--depth", type=int, default=5, help="levels of the tree (default 5: up to k^5 words)")
     p.add_argument("--max-images", type=int, default=2000, help="use at most this many images, evenly spread")
@@ -50,19 +53,47 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    from giga.loop.vocabulary import VocabularyError
+
+    try:
+        output = Path(args.output).expanduser()
+        if output.suffix not in OUTPUTS:
+            raise ValueError(f"--output {output} must end in .npz (giga) or .txt (DBoW2 text, ORB-SLAM's ORBvoc.txt)")
+        if bool(args.source) == bool(args.folders):
+            raise ValueError("pass either image folders to train on or --from VOCABULARY to convert")
+        vocab = _convert(args.source) if args.source else _train(args)
+    except (ValueError, VocabularyError) as exc:
+        print(f"giga-vocab: error: {exc}", file=sys.stderr)
+        return 2
+    OUTPUTS[output.suffix](vocab, output)
+    print(f"giga-vocab: {vocab.n_words} words ({vocab.k} per node, {vocab.depth} levels) -> {output}")
+    return 0
+
+
+def _write_text(vocab, path: Path) -> None:
+    from giga.loop.dbow2_text import write_dbow2_text
+
+    write_dbow2_text(vocab, path)
+
+
+OUTPUTS = {".npz": lambda vocab, path: vocab.save(path), ".txt": _write_text}
+
+
+def _convert(source: str):
+    from giga.loop.vocabulary import Vocabulary
+
+    if not Path(source).expanduser().is_file():
+        raise ValueError(f"--from {source} does not exist: pass a .npz from giga-vocab or a DBoW2 text ORBvoc.txt")
+    return Vocabulary.load(source)
+
+
+def _train(args):
     from giga.loop.features import OrbSettings, extract_orb
     from giga.loop.training import train_vocabulary
 
-    try:
-        if args.k < 2 or args.depth < 1 or args.max_images < 1 or args.max_features < 10:
-            raise ValueError("need -k >= 2, -L >= 1, --max-images >= 1 and --max-features >= 10")
-        output = Path(args.output).expanduser()
-        if output.suffix != ".npz":
-            raise ValueError(f"--output {output} must end in .npz")
-        images = find_images(args.folders)
-    except ValueError as exc:
-        print(f"giga-vocab: error: {exc}", file=sys.stderr)
-        return 2
+    if args.k < 2 or args.depth < 1 or args.max_images < 1 or args.max_features < 10:
+        raise ValueError("need -k >= 2, -L >= 1, --max-images >= 1 and --max-features >= 10")
+    images = find_images(args.folders)
     if len(images) > args.max_images:
         images = [images[i] for i in np.linspace(0, len(images) - 1, args.max_images).round().astype(int)]
     orb = OrbSettings(n_features=args.max_features)
@@ -74,17 +105,12 @@ def main(argv: list[str] | None = None) -> int:
             print(f"giga-vocab: skipping {path}: not a readable image", file=sys.stderr)
             continue
         descriptors.append(extract_orb(image, orb).descriptors)
-    try:
-        vocab = train_vocabulary(descriptors, k=args.k, depth=args.depth, seed=args.seed,
-                                 info={"source": [str(Path(f).expanduser()) for f in args.folders],
-                                       "max_features": args.max_features})
-    except ValueError as exc:
-        print(f"giga-vocab: error: {exc}", file=sys.stderr)
-        return 2
-    vocab.save(output)
-    print(f"giga-vocab: {vocab.n_words} words from {len(descriptors)} images "
-          f"({vocab.info['descriptors']} descriptors) in {time.perf_counter() - start:.1f} s -> {output}")
-    return 0
+    vocab = train_vocabulary(descriptors, k=args.k, depth=args.depth, seed=args.seed,
+                             info={"source": [str(Path(f).expanduser()) for f in args.folders],
+                                   "max_features": args.max_features})
+    print(f"giga-vocab: trained on {len(descriptors)} images ({vocab.info['descriptors']} descriptors) in "
+          f"{time.perf_counter() - start:.1f} s")
+    return vocab
 
 
 if __name__ == "__main__":

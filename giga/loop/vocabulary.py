@@ -117,10 +117,18 @@ class Vocabulary:
 
     @classmethod
     def load(cls, path: str | Path) -> Vocabulary:
+        """A giga vocabulary (``.npz``) or a DBoW2 text one (``.txt``, such as ORB-SLAM's ``ORBvoc.txt``)."""
         path = Path(path).expanduser()
         fix = "train one with `giga-vocab IMAGE_FOLDER -o FILE.npz`, or set loop.vocabulary=null for the built-in one"
         if not path.is_file():
             raise VocabularyError(f"loop.vocabulary: {path} does not exist: {fix}")
+        if path.suffix == ".txt":
+            from giga.loop.dbow2_text import read_dbow2_text
+
+            try:
+                return read_dbow2_text(path)
+            except VocabularyError as exc:
+                raise VocabularyError(f"loop.vocabulary: {exc}") from None
         try:
             with np.load(path, allow_pickle=False) as z:
                 if "format" not in z.files or str(z["format"]) != FORMAT:
