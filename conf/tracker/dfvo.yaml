@@ -8,7 +8,7 @@ defaults:
 _target_: giga.tracking.dfvo.tracker.DFVOTracker
 min_matches: 30              # fewer matches to the reference: the frame is lost (constant-velocity prediction)
 min_inliers: 20              # fewer model inliers: the model is not trusted
-stationary_px: 0.5           # parallax (median match displacement with the rotation taken out) below this: no motion
+stationary_px: 0.15          # parallax (median match displacement with the rotation taken out) below this: no motion
 min_parallax_px: 4.0         # less parallax: PnP on the reference's points, which stays the reference (the scale is
                              # neither measured nor updated); the first pair with more sets the monocular unit
 max_speed_ratio: 1.3         # a motion faster than this times the recent speed (or, from E, slower than 1/this) is a

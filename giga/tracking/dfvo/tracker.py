@@ -124,7 +124,7 @@ class DFVOTracker(Tracker, Stateful):
         features: FeatureBackend,
         min_matches: int = 30,
         min_inliers: int = 20,
-        stationary_px: float = 0.5,
+        stationary_px: float = 0.15,
         min_parallax_px: float = 4.0,
         max_speed_ratio: float = 1.3,
         max_match_depth_m: float = 65.0,
