@@ -104,6 +104,13 @@ def build_components(
     return Components(**built), fallbacks
 
 
+def build_option(group: str, option: str, cfg: DictConfig, recompose: Callable[[str, str], DictConfig],
+                 have: dict[str, bool]) -> tuple[Any, Fallback | None]:
+    """The component of ``group=option`` from the composed ``cfg`` as a run builds it, and the fallback
+    taken (None: the option itself runs here)."""
+    return _build_group(group, cfg.get(group), option, recompose, have)
+
+
 def _build_group(group, node, requested, recompose, have) -> tuple[Any, Fallback | None]:
     """The component of one group, walking the fallback chain when one is unavailable."""
     choice, tried, reasons = requested, {requested}, []

@@ -9,7 +9,12 @@ import json
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="giga-plugins", description=__doc__)
     parser.add_argument("--json", action="store_true", help="machine-readable output")
+    parser.add_argument("--check", action="store_true",
+                        help="build every component option as a run on the embedded data would, and say which "
+                             "cannot run on this machine, why, and what runs instead (takes a minute)")
     args = parser.parse_args(argv)
+    if args.check:
+        return _check()
 
     from giga.plugins.catalog import EXTERNAL, GROUPS, list_options
     from giga.plugins.manager import load_plugins
@@ -38,6 +43,33 @@ def main(argv: list[str] | None = None) -> int:
         for (g, n), how in missing.items():
             if g == group:
                 print(f"  {n:<18} (not installed) {how}")
+    return 0
+
+
+def _check() -> int:
+    """Each component option: runs here, or the fallback a run would take and why."""
+    from giga.build import build_option, capabilities, instantiate
+    from giga.cli.overrides import compose
+    from giga.errors import GigaError
+    from giga.interfaces import INTERFACES
+    from giga.plugins.catalog import list_options
+
+    have = capabilities(instantiate(compose([]).data, "data"))
+    for group in INTERFACES:
+        print(f"\n{group}:")
+        for option in [o.name for o in list_options() if o.group == group and o.name != "none"]:
+            try:
+                component, fallback = build_option(group, option, compose([f"{group}={option}"]),
+                                                   lambda g, name: compose([f"{g}={name}"])[g], have)
+            except GigaError as exc:
+                print(f"  {option:<18} cannot run here: {exc}")
+                continue
+            if component is not None:
+                component.close()
+            if fallback is None:
+                print(f"  {option:<18} runs here")
+            else:
+                print(f"  {option:<18} falls back to {group}={fallback.used}: {fallback.reason}")
     return 0
 
 

@@ -19,6 +19,7 @@ EXTERNAL = {
     ("depth", "unidepth"): "UniDepth is not on PyPI: pip install 'unidepth @ git+https://github.com/lpiccinelli-eth/UniDepth'",
     ("renderer", "gsplat"): "needs CUDA and gsplat: pip install 'giga-slam[cuda]'",
     ("backend", "gtsam"): "pip install 'giga-slam[gtsam]'",
+    ("tracker", "orbslam3"): "ORB-SLAM3 (GPL-3.0), a plugin in giga's repository: pip install ./plugins/giga-orbslam3",
 }
 
 GROUPS = ("data", *INTERFACES, "tracker/features", "logger", "viewer", "experiment")
