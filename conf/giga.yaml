@@ -47,6 +47,9 @@ eval:
   render_width: 480  # views are rendered this wide and upsampled bicubically for the metrics (paper)
   heldout_every: 5   # every 5th non-keyframe is kept as a novel view for psnr_novel etc.
   max_lost_fraction: 0.5  # more frames lost than this share: status degraded, exit code 3
+  paper_table: null  # the paper's table this run reproduces (giga/eval/paper_tables.yaml): giga-report sets its figures beside ours
+  paper_row: null    # the row of that table, where no setting tells it (the components ablation)
+  objective: null    # a metrics.json key the run returns to a sweeper that optimises it (hydra/sweeper=optuna)
 
 hydra:
   run:

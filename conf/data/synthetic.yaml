@@ -14,3 +14,6 @@ hills_height: 40.0     # their height, metres
 block_aspect: 1.875    # long side / short side of the block (ablation_lod: long straight streets)
 stops: null             # [[frame, length], ...]: the car waits length frames from raw frame `frame`
 speeds: null            # [[frame, factor], ...]: from raw frame `frame` on it drives factor * step_m per frame
+sequence: null          # a sequence name with a number ("07", "2013_05_28_drive_0007_sync"): the street drawn
+                        # with that seed, so a sweep over data.sequence (+experiment=gigaslam_kitti +smoke=small)
+                        # runs here; null: data.seed

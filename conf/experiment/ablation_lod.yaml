@@ -1,12 +1,12 @@
 # @package _global_
-# Level-of-detail ablation (issue 4, the paper's 411,612 -> 21,342 frustum anchors): 5 levels against
-# 1 (Scaffold-GS-like) on a long synthetic street whose views reach far (a 600 m block with 280 m
-# straights, low buildings, hills 400 m out, the sky 1 km out), GT poses and depth. `giga
-# +experiment=ablation_lod` runs both settings (a multirun, outputs in multirun/<date>/<time>/0 and
-# /1); `giga-report multirun/<date>/<time> --figures frustum_anchors_mean,psnr,peak_rss_mb` puts them side
-# by side (frustum anchors per level). Every new voxel is
-# inserted, as in the paper. The 1-level map draws ~2M Gaussians per view: on a CPU its run takes
-# about half an hour, hence one step per keyframe over a window of two.
+# Level-of-detail ablation (the paper's Table 5: 1 to 5 levels, 411,612 -> 21,342 frustum anchors on
+# KITTI 06) on a long synthetic street whose views reach far (a 600 m block with 280 m straights, low
+# buildings, hills 400 m out, the sky 1 km out), GT poses and depth (KITTI has no true depth). `giga
+# +experiment=ablation_lod` runs the 5 settings (a multirun, outputs in multirun/<date>/<time>/0-4);
+# `giga-report multirun/<date>/<time>` puts them side by side with the paper's figures (frustum
+# anchors, PSNR; peak memory is the CPU's RSS here, the GPU's there). Every new voxel is inserted, as
+# in the paper. The 1-level map draws ~2M Gaussians per view: on a CPU its run takes about half an
+# hour, hence one step per keyframe over a window of two.
 defaults:
   - override /tracker: gt
   - override /depth: gt
@@ -35,9 +35,10 @@ mapping:
 
 eval:
   lpips: false
+  paper_table: voxel_hierarchy
 
 hydra:
   mode: MULTIRUN
   sweeper:
     params:
-      map.lod.levels: 5,1
+      map.lod.levels: 1,2,3,4,5

@@ -339,11 +339,18 @@ def _short_name(description: str | None) -> str:
     return name.rsplit(".", 1)[-1] + paren + rest
 
 
-def _app(cfg: DictConfig) -> None:
+def _app(cfg: DictConfig) -> float | None:
+    """One run; the value of ``eval.objective`` in its metrics, for a sweeper that optimises it."""
     from giga.errors import GigaError, OutputError
+    from giga.eval.report import figure_of
 
     try:
-        run(cfg)
+        metrics = run(cfg)
+        key = cfg.eval.get("objective")
+        if key:
+            value = figure_of(metrics, key)  # a run without the figure (no ground truth) is a failed trial
+            return float(value) if isinstance(value, (int, float)) else float("nan")
+        return None
     except GigaError as exc:
         log.error("%s", exc)
         print(f"giga: error: {exc}", file=sys.stderr, flush=True)

@@ -17,6 +17,7 @@ its revisit stay where they were (the block is sized to the distance driven).
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 
@@ -77,7 +78,14 @@ class SyntheticStreet(RenderedSequence):
     def __init__(self, n_frames: int = 150, width: int = 480, height: int = 144, seed: int = 0,
                  step_m: float = 1.0, start: int = 0, end: int | None = None, stride: int = 1,
                  building_height: float = 1.0, hills_distance: float = 0.0, hills_height: float = 40.0,
-                 block_aspect: float = 1.875, stops: list | None = None, speeds: list | None = None):
+                 block_aspect: float = 1.875, stops: list | None = None, speeds: list | None = None,
+                 sequence: str | None = None):
+        if sequence is not None:  # streets are numbered as sequences: "07" (KITTI), "2013_05_28_drive_0007_sync"
+            number = re.findall(r"\d+", str(sequence))  # (KITTI-360): the street drawn with seed 7
+            if not number:
+                raise DatasetError(f"data.sequence={sequence!r}: a synthetic street is picked by a number in its "
+                                   "sequence name (its seed), or null for data.seed")
+            seed = int(number[-1])
         if n_frames < 2 or width < 16 or height < 16 or not step_m > 0 or not block_aspect >= 1:
             raise DatasetError(f"data: synthetic needs n_frames >= 2, width, height >= 16, step_m > 0 and "
                                f"block_aspect >= 1, got n_frames={n_frames}, {width}x{height}, step_m={step_m}, "

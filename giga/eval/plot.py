@@ -43,3 +43,27 @@ def plot_trajectory(
         ax.set_title(title)
     with replacing(path) as tmp:
         fig.savefig(tmp, bbox_inches="tight")
+
+
+def plot_trajectory_panels(path: str | Path, panels: list[tuple[str, np.ndarray, np.ndarray | None]]) -> None:
+    """One picture of several runs: a top view per ``(title, est_xyz [N, 3], gt_xyz [N, 3] or None)``."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    columns = min(4, len(panels))
+    rows = -(-len(panels) // columns)
+    fig = Figure(figsize=(3.6 * columns, 3.6 * rows), dpi=100)
+    FigureCanvasAgg(fig)
+    for i, (title, est_xyz, gt_xyz) in enumerate(panels):
+        ax = fig.add_subplot(rows, columns, i + 1)
+        if gt_xyz is not None:
+            ax.plot(gt_xyz[:, 0], gt_xyz[:, 2], color="0.55", linestyle="--", linewidth=1.0, label="ground truth")
+        ax.plot(est_xyz[:, 0], est_xyz[:, 2], color="tab:blue", linewidth=1.0, label="estimate")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(True, linewidth=0.3)
+        ax.set_title(title, fontsize="small")
+        if i == 0:
+            ax.legend(loc="best", fontsize="x-small")
+    fig.tight_layout()
+    with replacing(path) as tmp:
+        fig.savefig(tmp)

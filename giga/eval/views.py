@@ -103,6 +103,7 @@ def evaluate_views(map_, renderer, keyframes: KeyframeStore, heldout=(), render_
     frustum = t["frustum"] + n["frustum"]
     if frustum and len({f.shape for f in frustum}) == 1:
         out["frustum_anchors_mean"] = np.mean(frustum, axis=0).round(1).tolist()  # per level
+        out["frustum_anchors_total"] = round(float(np.mean([f.sum() for f in frustum])), 1)  # all levels, per view
     if lpips_fn is None:
         out["lpips_note"] = lpips_reason
     return out

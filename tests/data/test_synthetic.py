@@ -56,6 +56,16 @@ def test_same_seed_same_bytes_other_seed_differs():
     assert np.abs(a.image.astype(int) - c.image.astype(int)).mean() > 10
 
 
+def test_a_numbered_sequence_is_the_street_of_that_seed():
+    """So a sweep over data.sequence (the KITTI tables' experiments, in small) runs on the street."""
+    a = SyntheticStreet(n_frames=20, width=96, height=32, sequence="07").frame(5)
+    b = SyntheticStreet(n_frames=20, width=96, height=32, seed=7).frame(5)
+    c = SyntheticStreet(n_frames=20, width=96, height=32, sequence="2013_05_28_drive_0007_sync").frame(5)
+    assert a.image.tobytes() == b.image.tobytes() == c.image.tobytes()
+    with pytest.raises(DatasetError, match="data.sequence='office_loop'.*a number in its sequence name"):
+        SyntheticStreet(n_frames=20, sequence="office_loop")
+
+
 def test_shapes_dtypes_intrinsics_and_timestamps(street, frames):
     f = frames[0]
     assert len(street) == 150 and street.name == "synthetic"

@@ -1,0 +1,43 @@
+"""Sweeps at scale: jobs through submitit (as on a SLURM cluster, here on this machine) and a tuning study
+through Optuna, both on giga's own run folders."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import yaml
+from cli_helpers import NO_MAP, read_metrics, run_cli
+
+TINY = ["tracker=gt", "depth=gt", *NO_MAP, "data.n_frames=6", "data.width=96", "data.height=32"]
+
+
+@pytest.mark.slow
+def test_submitit_runs_a_sweeps_jobs_as_the_slurm_launcher_would(tmp_path):
+    sweep = tmp_path / "sweep"
+    proc = run_cli("giga", "-m", *TINY, "data.seed=0,1", "hydra/launcher=submitit_local",
+                   "hydra.launcher.timeout_min=10", f"hydra.sweep.dir={sweep}", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    for job in ("0", "1"):
+        assert read_metrics(sweep / job)["status"] == "completed"
+    assert list((sweep / ".submitit").iterdir())  # the jobs went through submitit
+
+
+def test_giga_s_slurm_launcher_config_composes_on_submitit(tmp_path):
+    proc = run_cli("giga", *TINY, "hydra/launcher=slurm", "--cfg", "hydra", "--package", "hydra.launcher",
+                   cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    launcher = yaml.safe_load(proc.stdout)  # the hydra.launcher package alone
+    assert launcher["_target_"].endswith("SlurmLauncher") and launcher["gpus_per_node"] == 1
+
+
+@pytest.mark.slow
+def test_optuna_tunes_the_tracker_on_runs_objective(tmp_path):
+    sweep = tmp_path / "sweep"
+    proc = run_cli("giga", "+experiment=tune_tracker", "+smoke=small", "hydra.sweeper.n_trials=3",
+                   f"hydra.sweep.dir={sweep}", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    ates = [json.loads((sweep / job / "metrics.json").read_text())["ate_rmse_m"] for job in ("0", "1", "2")]
+    best = yaml.safe_load((sweep / "optimization_results.yaml").read_text())
+    assert best["best_value"] == pytest.approx(min(ates))
+    assert set(best["best_params"]) == {"tracker.keyframes.flow_px", "tracker.min_parallax_px"}
