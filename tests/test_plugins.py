@@ -90,12 +90,14 @@ def test_fallback_chain_skips_options_the_dataset_cannot_serve(tmp_path, plugin_
 
 @pytest.mark.slow
 def test_giga_plugins_check_says_what_cannot_run_here_and_what_runs_instead(tmp_path):
-    proc = run_cli("giga-plugins", "--check", cwd=tmp_path)
+    proc = run_cli("giga-plugins", "--check", "renderer", "depth", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-2000:]
     lines = {line.split()[0]: line for line in proc.stdout.splitlines() if line.startswith("  ")}
-    assert "runs here" in lines["dfvo"] and "runs here" in lines["cpu"]
+    assert "runs here" in lines["cpu"] and "runs here" in lines["gt"] and "tracker:" not in proc.stdout
     import torch
 
     if not torch.cuda.is_available():
         assert "falls back to renderer=cpu" in lines["gsplat"] and "CUDA" in lines["gsplat"]
     assert "falls back to depth=" in lines["unidepth"]  # its weights are not on PyPI
+    proc = run_cli("giga-plugins", "--check", "trackers", cwd=tmp_path)
+    assert proc.returncode == 2 and "--check trackers: the component groups are" in proc.stderr

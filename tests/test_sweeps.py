@@ -41,3 +41,15 @@ def test_optuna_tunes_the_tracker_on_runs_objective(tmp_path):
     best = yaml.safe_load((sweep / "optimization_results.yaml").read_text())
     assert best["best_value"] == pytest.approx(min(ates))
     assert set(best["best_params"]) == {"tracker.keyframes.flow_px", "tracker.min_parallax_px"}
+
+
+@pytest.mark.slow
+def test_jobs_in_parallel_share_one_feature_cache(tmp_path):
+    """Two jobs at once (joblib) extract the same frames into one cache: one entry a frame, same tracking."""
+    sweep, cache = tmp_path / "sweep", tmp_path / "features"
+    proc = run_cli("giga", "-m", "tracker=dfvo", "tracker/features=disk_lightglue", f"tracker.features.cache={cache}",
+                   "depth=gt", *NO_MAP, "data.n_frames=8", "data.width=160", "data.height=48",
+                   "eval.heldout_every=5,6", "hydra/launcher=joblib", f"hydra.sweep.dir={sweep}", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert len(list(cache.rglob("*.npz"))) == 8 and not list(cache.rglob("*.tmp"))
+    assert (sweep / "0" / "trajectory.txt").read_text() == (sweep / "1" / "trajectory.txt").read_text()

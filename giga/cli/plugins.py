@@ -4,17 +4,18 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="giga-plugins", description=__doc__)
     parser.add_argument("--json", action="store_true", help="machine-readable output")
-    parser.add_argument("--check", action="store_true",
-                        help="build every component option as a run on the embedded data would, and say which "
-                             "cannot run on this machine, why, and what runs instead (takes a minute)")
+    parser.add_argument("--check", nargs="*", metavar="GROUP",
+                        help="build every component option (of these groups; none named: all) as a run on the "
+                             "embedded data would, and say which cannot run here, why, and what runs instead")
     args = parser.parse_args(argv)
-    if args.check:
-        return _check()
+    if args.check is not None:
+        return _check(args.check)
 
     from giga.plugins.catalog import EXTERNAL, GROUPS, list_options
     from giga.plugins.manager import load_plugins
@@ -46,16 +47,21 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _check() -> int:
-    """Each component option: runs here, or the fallback a run would take and why."""
+def _check(groups: list[str]) -> int:
+    """Each component option of ``groups`` (all when empty): runs here, or the fallback a run would take and why."""
     from giga.build import build_option, capabilities, instantiate
     from giga.cli.overrides import compose
     from giga.errors import GigaError
     from giga.interfaces import INTERFACES
     from giga.plugins.catalog import list_options
 
+    unknown = sorted(set(groups) - set(INTERFACES))
+    if unknown:
+        print(f"giga-plugins: error: --check {' '.join(unknown)}: the component groups are {', '.join(INTERFACES)}",
+              file=sys.stderr)
+        return 2
     have = capabilities(instantiate(compose([]).data, "data"))
-    for group in INTERFACES:
+    for group in groups or INTERFACES:
         print(f"\n{group}:")
         for option in [o.name for o in list_options() if o.group == group and o.name != "none"]:
             try:

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import uuid
 
-from giga.depth.cache import DepthCache, cache_key
+from giga.depth.cache import DepthCache
 from giga.depth.hub import snapshot
 from giga.depth.resize import resize_depth
 from giga.device import resolve_device
 from giga.errors import ComponentUnavailable, ConfigError
+from giga.frame_cache import cache_key
 from giga.interfaces import DepthModel
 from giga.types import DepthPrediction, Frame
 

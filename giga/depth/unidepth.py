@@ -16,11 +16,12 @@ import importlib
 
 import numpy as np
 
-from giga.depth.cache import DepthCache, cache_key
+from giga.depth.cache import DepthCache
 from giga.depth.hub import snapshot
 from giga.depth.resize import fit_long_side, resize_depth, resize_image
 from giga.device import resolve_device
 from giga.errors import ComponentUnavailable, ConfigError
+from giga.frame_cache import cache_key
 from giga.interfaces import DepthModel
 from giga.types import DepthPrediction, Frame, Intrinsics
 

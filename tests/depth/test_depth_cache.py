@@ -7,7 +7,8 @@ import logging
 import numpy as np
 import pytest
 
-from giga.depth.cache import DepthCache, cache_key
+from giga.depth.cache import DepthCache
+from giga.frame_cache import cache_key
 from giga.types import DepthPrediction, Intrinsics
 
 IMAGE = np.random.default_rng(0).integers(0, 256, (48, 160, 3), dtype=np.uint8)

@@ -9,9 +9,10 @@ import cv2
 import numpy as np
 import pytest
 
-from giga.depth.cache import DepthCache, cache_key
+from giga.depth.cache import DepthCache
 from giga.depth.resize import resize_depth
 from giga.depth.unidepth import to_prediction
+from giga.frame_cache import cache_key
 from giga.types import DepthPrediction, Frame, Intrinsics
 
 

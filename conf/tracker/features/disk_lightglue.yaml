@@ -12,3 +12,4 @@ match_threshold: 0.1       # LightGlue's filter_threshold on the matching score 
 depth_confidence: 0.95     # LightGlue early stopping (-1: off)
 width_confidence: auto     # LightGlue point pruning: auto = off under CPU bfloat16 (new shapes rebuild oneDNN kernels), else 0.99; -1: off
 mixed_precision: auto      # auto: bfloat16 on CPUs with AMX (faster there), else float32 | true | false
+cache: null                # folder of an on-disk feature cache shared by runs (a sweep), e.g. ~/.cache/giga/features

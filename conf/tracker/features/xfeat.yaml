@@ -9,3 +9,4 @@ detection_threshold: 0.05  # XFeat heatmap value a keypoint must exceed
 match_threshold: 0.1       # LighterGlue's filter_threshold on the matching score (no ratio test)
 width_confidence: auto     # LighterGlue point pruning: auto = off under CPU bfloat16 (new shapes rebuild oneDNN kernels), else 0.95; -1: off
 mixed_precision: auto      # auto: bfloat16 on CPUs with AMX (faster there), else float32 | true | false
+cache: null                # folder of an on-disk feature cache shared by runs (a sweep), e.g. ~/.cache/giga/features

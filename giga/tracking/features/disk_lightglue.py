@@ -7,7 +7,9 @@ import torch
 
 from giga.device import resolve_device
 from giga.errors import ConfigError
+from giga.frame_cache import cache_key, file_digest
 from giga.tracking.features.base import Features
+from giga.tracking.features.cache import FeatureCache
 from giga.tracking.features.lightglue import (
     LightGlueBackend,
     autocast,
@@ -49,7 +51,7 @@ class DiskLightGlue(LightGlueBackend):
                  lightglue_weights: str | None = None, resize_max: int | str | None = "auto",
                  detection_threshold: float = 0.0, nms_window: int = 5, match_threshold: float = 0.1,
                  depth_confidence: float = 0.95, width_confidence: float | str = "auto",
-                 mixed_precision: bool | str = "auto"):
+                 mixed_precision: bool | str = "auto", cache: str | None = None):
         from kornia.feature import DISK
 
         if max_keypoints < 1:
@@ -66,6 +68,8 @@ class DiskLightGlue(LightGlueBackend):
         self.disk = DISK()
         self.disk.load_state_dict(state["extractor"])
         self.disk.eval().to(self.device)
+        self.cache = FeatureCache(cache, self.device) if cache else None
+        self._revision = file_digest(disk_path) if cache else ""
         self.matcher = load_lightglue(
             "disk", resolve_weights(LIGHTGLUE_WEIGHTS, lightglue_weights), self.device,
             filter_threshold=match_threshold, depth_confidence=depth_confidence,
@@ -73,6 +77,13 @@ class DiskLightGlue(LightGlueBackend):
             mp=self.mixed_precision)
 
     def extract(self, image: np.ndarray) -> Features:
+        if self.cache is None:
+            return self._extract(image)
+        key = cache_key("disk", self._revision, image, max_keypoints=self.max_keypoints, resize_max=self.resize_max,
+                        threshold=self.detection_threshold, nms=self.nms_window, mixed=self.mixed_precision)
+        return self.cache.get_or_compute(key, lambda: self._extract(image))
+
+    def _extract(self, image: np.ndarray) -> Features:
         small, scale = downscale(image, self.resize_max)
         with torch.inference_mode(), autocast(self.device, self.mixed_precision):
             f = self.disk(image_tensor(small, self.device), n=self.max_keypoints, window_size=self.nms_window,

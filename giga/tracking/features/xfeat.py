@@ -7,7 +7,9 @@ import torch
 
 from giga.device import resolve_device
 from giga.errors import ConfigError
+from giga.frame_cache import cache_key, file_digest
 from giga.tracking.features.base import Features
+from giga.tracking.features.cache import FeatureCache
 from giga.tracking.features.lightglue import (
     LightGlueBackend,
     autocast,
@@ -39,7 +41,7 @@ class XFeatLighterGlue(LightGlueBackend):
                  lighterglue_weights: str | None = None, resize_max: int | None = None,
                  detection_threshold: float = 0.05, match_threshold: float = 0.1,
                  width_confidence: float | str = "auto",
-                 mixed_precision: bool | str = "auto"):
+                 mixed_precision: bool | str = "auto", cache: str | None = None):
         from kornia.feature import XFeat
 
         if max_keypoints < 1:
@@ -55,6 +57,9 @@ class XFeatLighterGlue(LightGlueBackend):
         except RuntimeError as exc:  # missing or unexpected keys: another network's file
             raise ConfigError(f"{path} is not an XFeat checkpoint: {str(exc).splitlines()[0]}") from None
         self.xfeat.eval().to(self.device)
+        self.cache = FeatureCache(cache, self.device) if cache else None
+        self._revision = file_digest(path) if cache else ""
+        self._threshold = detection_threshold
         self.matcher = load_lightglue(
             "xfeat", resolve_weights(LIGHTERGLUE_WEIGHTS, lighterglue_weights), self.device,
             filter_threshold=match_threshold,
@@ -62,6 +67,13 @@ class XFeatLighterGlue(LightGlueBackend):
             mp=self.mixed_precision)
 
     def extract(self, image: np.ndarray) -> Features:
+        if self.cache is None:
+            return self._extract(image)
+        key = cache_key("xfeat", self._revision, image, max_keypoints=self.max_keypoints, resize_max=self.resize_max,
+                        threshold=self._threshold, mixed=self.mixed_precision)
+        return self.cache.get_or_compute(key, lambda: self._extract(image))
+
+    def _extract(self, image: np.ndarray) -> Features:
         small, scale = downscale(image, self.resize_max)
         with autocast(self.device, self.mixed_precision):  # detectAndCompute runs under inference_mode itself
             f = self.xfeat.detectAndCompute(image_tensor(small, self.device))[0]
