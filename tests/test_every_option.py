@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 from omegaconf import OmegaConf
 
-from giga.build import _build_group, capabilities, instantiate
+from giga.build import build_option, capabilities, instantiate
 from giga.interfaces import INTERFACES
 from giga.plugins.catalog import list_options
 from giga.testing.configs import composed
@@ -49,7 +49,7 @@ def component_cases() -> list[tuple[str, str, list[str]]]:
                          else v)
 def test_every_component_option_builds_or_falls_back(group, name, overrides, dataset):
     cfg = composed(*overrides)
-    component, fallback = _build_group(group, cfg.get(group), name, lambda g, option: composed(f"{g}={option}")[g],
+    component, fallback = build_option(group, name, cfg, lambda g, option: composed(f"{g}={option}")[g],
                                        capabilities(dataset))
     try:
         if name == "none":

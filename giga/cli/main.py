@@ -342,7 +342,7 @@ def _short_name(description: str | None) -> str:
 def _app(cfg: DictConfig) -> float | None:
     """One run; the value of ``eval.objective`` in its metrics, for a sweeper that optimises it."""
     from giga.errors import GigaError, OutputError
-    from giga.eval.report import figure_of
+    from giga.eval.run_folder import figure_of
 
     try:
         metrics = run(cfg)

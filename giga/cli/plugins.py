@@ -61,9 +61,10 @@ def _check(groups: list[str]) -> int:
               file=sys.stderr)
         return 2
     have = capabilities(instantiate(compose([]).data, "data"))
+    options = list_options()
     for group in groups or INTERFACES:
         print(f"\n{group}:")
-        for option in [o.name for o in list_options() if o.group == group and o.name != "none"]:
+        for option in [o.name for o in options if o.group == group and o.name != "none"]:
             try:
                 component, fallback = build_option(group, option, compose([f"{group}={option}"]),
                                                    lambda g, name: compose([f"{g}={name}"])[g], have)

@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         output = Path(args.output).expanduser()
-        if output.suffix not in OUTPUTS:
+        if output.suffix not in (".npz", ".txt"):
             raise ValueError(f"--output {output} must end in .npz (giga) or .txt (DBoW2 text, ORB-SLAM's ORBvoc.txt)")
         if bool(args.source) == bool(args.folders):
             raise ValueError("pass either image folders to train on or --from VOCABULARY to convert")
@@ -65,18 +65,14 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, VocabularyError) as exc:
         print(f"giga-vocab: error: {exc}", file=sys.stderr)
         return 2
-    OUTPUTS[output.suffix](vocab, output)
+    if output.suffix == ".txt":
+        from giga.loop.dbow2_text import write_dbow2_text
+
+        write_dbow2_text(vocab, output)
+    else:
+        vocab.save(output)
     print(f"giga-vocab: {vocab.n_words} words ({vocab.k} per node, {vocab.depth} levels) -> {output}")
     return 0
-
-
-def _write_text(vocab, path: Path) -> None:
-    from giga.loop.dbow2_text import write_dbow2_text
-
-    write_dbow2_text(vocab, path)
-
-
-OUTPUTS = {".npz": lambda vocab, path: vocab.save(path), ".txt": _write_text}
 
 
 def _convert(source: str):

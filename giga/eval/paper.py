@@ -7,6 +7,7 @@ config-group choices, then its composed config: all read from the job's ``.hydra
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
@@ -15,6 +16,7 @@ from pathlib import Path
 import yaml
 
 from giga.errors import DatasetError
+from giga.eval.run_folder import figure_of
 
 
 @dataclass(frozen=True)
@@ -26,10 +28,11 @@ class PaperTable:
     figures: tuple[str, ...]
     rows: tuple[dict, ...]
 
-    def row_for(self, values: dict[str, str | None]) -> dict | None:
-        """The paper's row whose ``match`` settings equal ``values`` (compared as text), if any."""
+    def row_for(self, setting: Callable[[str], str | None]) -> dict | None:
+        """The paper's row whose ``match`` settings equal the job's (``setting(key)``, compared as text), if any."""
+        values = {key: setting(key) for key in self.match}
         for row in self.rows:
-            if all(values.get(key) is not None and str(row[key]) == str(values[key]) for key in self.match):
+            if all(values[key] is not None and str(row[key]) == str(values[key]) for key in self.match):
                 return row
         return None
 
@@ -49,25 +52,18 @@ def paper_table(name: str) -> PaperTable:
     return tables[name]
 
 
-def job_values(job: Path, overrides: dict[str, str], keys: tuple[str, ...]) -> dict[str, str | None]:
-    """Each of ``keys`` for ``job``: its override, else its config-group choice, else its config value."""
-    choices = (_read(job / ".hydra" / "hydra.yaml").get("hydra", {}).get("runtime", {}).get("choices", {}))
+def job_settings(job: Path, overrides: dict[str, str]) -> Callable[[str], str | None]:
+    """A lookup of ``job``'s settings by key: its override, else its config-group choice, else its config
+    value (``.hydra/hydra.yaml`` and ``config.yaml`` read once, as data)."""
+    choices = _read(job / ".hydra" / "hydra.yaml").get("hydra", {}).get("runtime", {}).get("choices", {})
     config = _read(job / ".hydra" / "config.yaml")
-    out = {}
-    for key in keys:
+
+    def value(key: str) -> str | None:
         if key in overrides:
-            out[key] = overrides[key]
-        elif key in choices:
-            out[key] = choices[key]
-        else:
-            out[key] = _dotted(config, key)
-    return out
+            return overrides[key]
+        return choices[key] if key in choices else figure_of(config, key)
 
-
-def _dotted(node, key: str):
-    for part in key.split("."):
-        node = node.get(part) if isinstance(node, dict) else None
-    return None if isinstance(node, dict) else node
+    return value
 
 
 def _read(path: Path) -> dict:

@@ -25,10 +25,7 @@ def plot_trajectory(
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     est_xyz = np.asarray(est_xyz, dtype=np.float64)
-    if gt_xyz is not None:
-        gt_xyz = np.asarray(gt_xyz, dtype=np.float64)
-        ax.plot(gt_xyz[:, 0], gt_xyz[:, 2], color="0.55", linestyle="--", linewidth=1.2, label="ground truth")
-    ax.plot(est_xyz[:, 0], est_xyz[:, 2], color="tab:blue", linewidth=1.2, label="estimate")
+    _top_view(ax, est_xyz, gt_xyz, linewidth=1.2)
     if keyframe_xyz is not None and len(keyframe_xyz):
         keyframe_xyz = np.asarray(keyframe_xyz, dtype=np.float64)
         ax.scatter(keyframe_xyz[:, 0], keyframe_xyz[:, 2], s=6, color="tab:orange", label="keyframes", zorder=3)
@@ -36,8 +33,6 @@ def plot_trajectory(
         ax.scatter(est_xyz[:1, 0], est_xyz[:1, 2], s=60, marker="*", color="tab:green", label="start", zorder=4)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m]")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(True, linewidth=0.3)
     ax.legend(loc="best")
     if title:
         ax.set_title(title)
@@ -56,14 +51,20 @@ def plot_trajectory_panels(path: str | Path, panels: list[tuple[str, np.ndarray,
     FigureCanvasAgg(fig)
     for i, (title, est_xyz, gt_xyz) in enumerate(panels):
         ax = fig.add_subplot(rows, columns, i + 1)
-        if gt_xyz is not None:
-            ax.plot(gt_xyz[:, 0], gt_xyz[:, 2], color="0.55", linestyle="--", linewidth=1.0, label="ground truth")
-        ax.plot(est_xyz[:, 0], est_xyz[:, 2], color="tab:blue", linewidth=1.0, label="estimate")
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.grid(True, linewidth=0.3)
+        _top_view(ax, est_xyz, gt_xyz, linewidth=1.0)
         ax.set_title(title, fontsize="small")
         if i == 0:
             ax.legend(loc="best", fontsize="x-small")
     fig.tight_layout()
     with replacing(path) as tmp:
         fig.savefig(tmp)
+
+
+def _top_view(ax, est_xyz: np.ndarray, gt_xyz: np.ndarray | None, linewidth: float) -> None:
+    """The estimate (and the ground truth, dashed) seen from above: x against z, equal scales."""
+    if gt_xyz is not None:
+        gt_xyz = np.asarray(gt_xyz, dtype=np.float64)
+        ax.plot(gt_xyz[:, 0], gt_xyz[:, 2], color="0.55", linestyle="--", linewidth=linewidth, label="ground truth")
+    ax.plot(est_xyz[:, 0], est_xyz[:, 2], color="tab:blue", linewidth=linewidth, label="estimate")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, linewidth=0.3)

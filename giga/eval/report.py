@@ -17,8 +17,8 @@ from pathlib import Path
 import yaml
 
 from giga.errors import DatasetError
-from giga.eval.paper import PaperTable, job_values, paper_table
-from giga.eval.run_folder import METRICS
+from giga.eval.paper import PaperTable, job_settings, paper_table
+from giga.eval.run_folder import METRICS, figure_of
 
 FIGURES = ("status", "ate_rmse_m", "rpe_trans_m", "kitti_t_err_pct", "psnr", "ssim", "lpips", "psnr_novel",
            "fps", "peak_rss_mb")
@@ -62,7 +62,8 @@ def build_report(jobs: list[Path], figures: tuple[str, ...] = FIGURES, paper: st
     metrics = {job: _metrics(job) for job in jobs}
     keys = sorted({k for s in settings.values() for k in s})
     varying = [k for k in keys if len({s.get(k) for s in settings.values()}) > 1] if len(jobs) > 1 else keys
-    table = _paper_of(jobs, settings, paper)
+    lookups = {job: job_settings(job, settings[job]) for job in jobs}
+    table = _paper_of(lookups.values(), paper)
     if table:
         figures = (*figures, *(f for f in table.figures if f not in figures))
     present = [f for f in figures if any(figure_of(metrics[job], f) is not None for job in jobs)]
@@ -72,7 +73,7 @@ def build_report(jobs: list[Path], figures: tuple[str, ...] = FIGURES, paper: st
         return Report(varying, present, rows)
     columns = []
     for job, row in zip(jobs, rows, strict=True):
-        published = table.row_for(job_values(job, settings[job], table.match)) or {}
+        published = table.row_for(lookups[job]) or {}
         for figure in table.figures:
             row[f"paper_{figure}"] = published.get(figure)
             ours = row.get(figure)
@@ -110,10 +111,11 @@ def plot_trajectories(report: Report, jobs: list[Path], path: Path) -> bool:
     return True
 
 
-def _paper_of(jobs: list[Path], settings: dict, name: str | None) -> PaperTable | None:
+def _paper_of(lookups, name: str | None) -> PaperTable | None:
+    """``name``'s table, else the ``eval.paper_table`` every job names, if they name one."""
     if name:
         return paper_table(name)
-    named = {job_values(job, settings[job], ("eval.paper_table",))["eval.paper_table"] for job in jobs}
+    named = {setting("eval.paper_table") for setting in lookups}
     return paper_table(named.pop()) if len(named) == 1 and None not in named else None
 
 
@@ -174,15 +176,6 @@ def _metrics(job: Path) -> dict:
         return json.loads(path.read_text())
     except ValueError as e:
         raise DatasetError(f"{path} is not valid JSON ({e})") from None
-
-
-def figure_of(metrics: dict, key: str):
-    """``metrics[key]``; a dotted key reaches into a group (``map.n_anchors``, ``stage_s.tracking``).
-    A list (anchors per level) is shown whole."""
-    value = metrics
-    for part in key.split("."):
-        value = value.get(part) if isinstance(value, dict) else None
-    return value if not isinstance(value, dict) else None
 
 
 def _job_name(job: Path, jobs: list[Path]) -> str:

@@ -278,3 +278,12 @@ def evaluate_run(run_dir: str | Path, alignment: str = "sim3") -> dict[str, Any]
     xyz = shown[:, :3, 3]
     plot_trajectory(run_dir / PLOT, xyz, None if gt is None else gt[:, :3, 3], xyz[mask], title=title)
     return _merge_metrics(run_dir / METRICS, metrics)
+
+
+def figure_of(metrics: dict, key: str):
+    """``metrics[key]`` (metrics.json's, or any nested dict's); a dotted key reaches into a group
+    (``map.n_anchors``, ``stage_s.tracking``). A list (anchors per level) is whole, a group is None."""
+    value = metrics
+    for part in key.split("."):
+        value = value.get(part) if isinstance(value, dict) else None
+    return value if not isinstance(value, dict) else None

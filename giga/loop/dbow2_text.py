@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from giga.atomic import replacing
 from giga.loop.vocabulary import DESCRIPTOR_BYTES, Vocabulary, VocabularyError
 
 L1_NORM, TF_IDF = 0, 0
@@ -83,11 +84,9 @@ def write_dbow2_text(vocab: Vocabulary, path: str | Path) -> Path:
         parent[first:first + vocab.n_children[node]] = node
     is_leaf = vocab.first_child < 0
     weight = np.where(is_leaf, vocab.idf[np.maximum(vocab.word_of_node, 0)], 0.0)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", encoding="ascii") as f:
+    with replacing(path) as tmp, open(tmp, "w", encoding="ascii") as f:
         f.write(f"{vocab.k} {vocab.depth} {L1_NORM} {TF_IDF}\n")
         for node in range(1, len(vocab.centers)):  # breadth first: a parent always precedes its children
             descriptor = " ".join(map(str, vocab.centers[node].tolist()))
             f.write(f"{parent[node]} {int(is_leaf[node])} {descriptor} {weight[node]:.17g}\n")
-    tmp.replace(path)
     return path

@@ -8,11 +8,11 @@ cached beside giga's vocabulary cache, keyed by the source file's content.
 
 from __future__ import annotations
 
-import hashlib
 import logging
 from pathlib import Path
 
 from giga.errors import ConfigError
+from giga.frame_cache import file_digest
 from giga.loop.dbow2_text import write_dbow2_text
 from giga.loop.default_vocabulary import cache_dir, default_vocabulary, default_vocabulary_path
 from giga.loop.features import OrbSettings
@@ -47,8 +47,7 @@ def vocabulary_file(source: str | None) -> Path:
         return path
     if path.suffix != ".npz":
         raise ConfigError(f"tracker.vocabulary: {path} must be a DBoW2 text vocabulary (.txt) or a giga one (.npz)")
-    digest = hashlib.sha1(path.read_bytes()).hexdigest()[:16]
-    text = cache_dir() / f"converted_{digest}.orbvoc.txt"
+    text = cache_dir() / f"converted_{file_digest(path)}.orbvoc.txt"
     if not text.is_file():
         try:
             vocab = Vocabulary.load(path)
