@@ -23,6 +23,7 @@ EXPERIMENTS = {
     "render_kitti": ("data.sequence", 2, ('data.sequence="06","07"',)),
     "drift_kitti": ("data.sequence", 1, ('data.sequence="06"',)),
     "gigaslam_kitti360": ("loop", 2, ("data.sequence=2013_05_28_drive_0003_sync",)),
+    "gigaslam_4seasons": ("data.sequence", 1, ("data.sequence=office_loop", "loop=none")),
 }
 #: the experiments whose jobs differ in one setting: their report has a plot
 PLOTTED = {"ablation_decoder", "ablation_lod", "ablation_components", "render_kitti", "gigaslam_kitti",
@@ -35,6 +36,7 @@ PAPER = {
     "render_kitti": ({"data.sequence": "07"}, "psnr", 24.88),
     "drift_kitti": ({"data.sequence": "06"}, "kitti_t_err_pct", 1.6),
     "gigaslam_kitti360": ({"loop": "dbow"}, "ate_rmse_m", 27.55),
+    "gigaslam_4seasons": ({"data.sequence": "office_loop"}, "ate_rmse_m", 36.85),  # without loop closure
 }
 
 
@@ -61,18 +63,18 @@ def test_an_experiment_in_small_runs_every_job_and_reports_them(tmp_path, experi
     assert (sweep / "report.png").is_file() == (experiment in PLOTTED)
     # the tracking tables (ATE): every job's trajectory on one picture
     assert (sweep / "trajectories.png").is_file() == (experiment in {"ablation_components", "gigaslam_kitti",
-                                                                     "gigaslam_kitti360"})
+                                                                     "gigaslam_kitti360", "gigaslam_4seasons"})
 
 
 @pytest.mark.parametrize("experiment, jobs", [("gigaslam_kitti", 22), ("render_kitti", 11), ("drift_kitti", 11),
-                                              ("gigaslam_kitti360", 18)])
+                                              ("gigaslam_kitti360", 18), ("gigaslam_4seasons", 10)])
 def test_the_kitti_tables_sweep_every_sequence(experiment, jobs):
     params = yaml.safe_load((EXPERIMENT_FILES / f"{experiment}.yaml").read_text())["hydra"]["sweeper"]["params"]
     assert math.prod(len(str(v).split(",")) for v in params.values()) == jobs
 
 
 @pytest.mark.parametrize("experiment", ["gigaslam_kitti", "render_kitti", "drift_kitti", "gigaslam_kitti360",
-                                        "ablation_components"])
+                                        "gigaslam_4seasons", "ablation_components"])
 def test_a_kitti_experiment_without_data_root_is_one_sentence(tmp_path, experiment):
     proc = run_cli("giga", f"+experiment={experiment}", cwd=tmp_path)
     assert proc.returncode == 2 and "data.root" in proc.stderr and "Traceback" not in proc.stderr

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import re
+import zlib
 
 import numpy as np
 
@@ -70,6 +71,14 @@ class RenderedSequence(SequenceDataset):
         return self.render(raw)[1]
 
 
+def sequence_seed(sequence: str) -> int:
+    """The street a sequence name picks, so that a sweep over a dataset's sequences runs in small: the last
+    number in it ("07" for KITTI, "2013_05_28_drive_0007_sync" for KITTI-360: seed 7), else a fixed
+    digest of the name (4Seasons' "office_loop")."""
+    numbers = re.findall(r"\d+", sequence)
+    return int(numbers[-1]) if numbers else zlib.crc32(sequence.encode()) % 10_000
+
+
 class SyntheticStreet(RenderedSequence):
     """A seeded street loop rendered by analytic ray casting: RGB, z-depth (0 for sky) and poses."""
 
@@ -80,12 +89,8 @@ class SyntheticStreet(RenderedSequence):
                  building_height: float = 1.0, hills_distance: float = 0.0, hills_height: float = 40.0,
                  block_aspect: float = 1.875, stops: list | None = None, speeds: list | None = None,
                  sequence: str | None = None):
-        if sequence is not None:  # streets are numbered as sequences: "07" (KITTI), "2013_05_28_drive_0007_sync"
-            number = re.findall(r"\d+", str(sequence))  # (KITTI-360): the street drawn with seed 7
-            if not number:
-                raise DatasetError(f"data.sequence={sequence!r}: a synthetic street is picked by a number in its "
-                                   "sequence name (its seed), or null for data.seed")
-            seed = int(number[-1])
+        if sequence is not None:
+            seed = sequence_seed(str(sequence))
         if n_frames < 2 or width < 16 or height < 16 or not step_m > 0 or not block_aspect >= 1:
             raise DatasetError(f"data: synthetic needs n_frames >= 2, width, height >= 16, step_m > 0 and "
                                f"block_aspect >= 1, got n_frames={n_frames}, {width}x{height}, step_m={step_m}, "

@@ -86,7 +86,7 @@ components:
     - {eval.paper_row: w/ LC, ate_rmse_m: 2.11}
 
 kitti360_tracking:
-  caption: "Camera tracking, ATE RMSE (m), KITTI-360 (paper Table 2; its 4 Seasons half has no experiment: giga has no list of its recordings)"
+  caption: "Camera tracking, ATE RMSE (m), KITTI-360 (paper Table 2, its KITTI-360 half)"
   source: tab:kitti360
   match: [data.sequence, loop]
   figures: [ate_rmse_m]
@@ -111,10 +111,25 @@ kitti360_tracking:
     - {data.sequence: "2013_05_28_drive_0010_sync", loop: none, ate_rmse_m: 56.35}
   methods:  # drives 0000, 0002, 0003, 0004, 0005, 0006, 0007, 0009, 0010
     DROID-SLAM: [110.07, 233.87, 10.79, 169.11, 139.02, 113.81, 577.39, 165.34, 220.36]
-  four_seasons:  # Business Campus, Office Loop, Old Town, Neighborhood, City Loop
+
+fourseasons_tracking:
+  caption: "Camera tracking, ATE RMSE (m), 4Seasons (paper Table 2, its 4 Seasons half)"
+  source: tab:kitti360
+  match: [data.sequence, loop]
+  figures: [ate_rmse_m]
+  rows:
+    - {data.sequence: business_campus, loop: dbow, ate_rmse_m: 7.33}
+    - {data.sequence: office_loop, loop: dbow, ate_rmse_m: 21.12}
+    - {data.sequence: old_town, loop: dbow, ate_rmse_m: 67.89}
+    - {data.sequence: neighborhood, loop: dbow, ate_rmse_m: 6.28}
+    - {data.sequence: city_loop, loop: dbow, ate_rmse_m: 362.13}
+    - {data.sequence: business_campus, loop: none, ate_rmse_m: 8.81}
+    - {data.sequence: office_loop, loop: none, ate_rmse_m: 36.85}
+    - {data.sequence: old_town, loop: none, ate_rmse_m: 69.71}
+    - {data.sequence: neighborhood, loop: none, ate_rmse_m: 7.48}
+    - {data.sequence: city_loop, loop: none, ate_rmse_m: 372.64}
+  methods:  # Business Campus, Office Loop, Old Town, Neighborhood, City Loop
     DROID-SLAM: [OOM, 175.63, OOM, 158.19, OOM]
-    GigaSLAM (w/o LC): [8.81, 36.85, 69.71, 7.48, 372.64]
-    GigaSLAM (w/ LC): [7.33, 21.12, 67.89, 6.28, 362.13]
 
 kitti_drift:
   caption: "KITTI devkit drift without loop closure, t_err (%) and r_err (deg / 100 m), KITTI 00-10 (paper appendix)"

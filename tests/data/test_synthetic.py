@@ -56,14 +56,16 @@ def test_same_seed_same_bytes_other_seed_differs():
     assert np.abs(a.image.astype(int) - c.image.astype(int)).mean() > 10
 
 
-def test_a_numbered_sequence_is_the_street_of_that_seed():
+def test_a_sequence_name_picks_its_street():
     """So a sweep over data.sequence (the KITTI tables' experiments, in small) runs on the street."""
     a = SyntheticStreet(n_frames=20, width=96, height=32, sequence="07").frame(5)
     b = SyntheticStreet(n_frames=20, width=96, height=32, seed=7).frame(5)
     c = SyntheticStreet(n_frames=20, width=96, height=32, sequence="2013_05_28_drive_0007_sync").frame(5)
     assert a.image.tobytes() == b.image.tobytes() == c.image.tobytes()
-    with pytest.raises(DatasetError, match="data.sequence='office_loop'.*a number in its sequence name"):
-        SyntheticStreet(n_frames=20, sequence="office_loop")
+    # a name without a number (4Seasons' environments) picks one street of its own, the same every time
+    office, again, town = (SyntheticStreet(n_frames=20, width=96, height=32, sequence=name).frame(5)
+                           for name in ("office_loop", "office_loop", "old_town"))
+    assert office.image.tobytes() == again.image.tobytes() != town.image.tobytes()
 
 
 def test_shapes_dtypes_intrinsics_and_timestamps(street, frames):
