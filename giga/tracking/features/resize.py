@@ -15,7 +15,7 @@ import numpy as np
 if TYPE_CHECKING:
     import torch
 
-CPU_RESIZE_MAX = 640  # the longer side features are extracted at on a CPU with resize_max: auto
+CPU_RESIZE_MAX = 800  # the longer side features are extracted at on a CPU with resize_max: auto
 
 
 def check_resize_max(resize_max: int | str | None, device: torch.device | None = None) -> int | None:
