@@ -14,9 +14,10 @@ from cli_helpers import run_cli
 EXPERIMENT_FILES = Path(__file__).resolve().parents[1] / "conf" / "experiment"
 
 #: experiment -> the setting its jobs differ in, their number, and extra overrides (the sequence tables run
-#: one or two of their sequences here: every job of theirs is the same code on another street)
+#: one or two of their sequences here: every job of theirs is the same code on another street; the decoder
+#: ablation refines for 30 steps instead of 150, which its 7 jobs spent most of their time on)
 EXPERIMENTS = {
-    "ablation_decoder": ("map_additions", 7, ()),
+    "ablation_decoder": ("map_additions", 7, ("map.refine_iterations=30",)),
     "ablation_lod": ("map.lod.levels", 5, ()),
     "ablation_components": ("component_rows", 5, ("data.n_frames=12", "hydra/launcher=joblib")),  # MonoGS: 3 s a frame
     "gigaslam_kitti": ("loop", 2, ('data.sequence="06"',)),
