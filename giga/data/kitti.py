@@ -15,7 +15,15 @@ from pathlib import Path
 
 import numpy as np
 
-from giga.data.base import SequenceDataset, SequenceIndex, check_image_sizes, check_same_length, expand, list_images
+from giga.data.base import (
+    IMAGE_SUFFIXES,
+    SequenceDataset,
+    SequenceIndex,
+    check_image_sizes,
+    check_same_length,
+    expand,
+    list_images,
+)
 from giga.data.calib import make_intrinsics
 from giga.data.tables import calib_matrix, line_numbers, read_calib_rows, read_numbers
 from giga.data.trajectory import check_poses
@@ -45,6 +53,13 @@ def read_kitti_poses(path: Path) -> np.ndarray:
     return check_poses(poses, path, line_numbers(path))
 
 
+def _image_count(folder: Path) -> int | None:
+    """Images in ``folder``; None when there is no such folder."""
+    if not folder.is_dir():
+        return None
+    return sum(1 for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+
+
 class KittiOdometry(SequenceDataset):
     """One KITTI odometry sequence seen by camera 0 (left grey) or 2 (left colour), or 1/3 (right)."""
 
@@ -65,11 +80,16 @@ class KittiOdometry(SequenceDataset):
         super().__init__(start, end, stride)
 
     def _colour_if_there(self) -> int:
+        """Camera 2 where its folder holds the whole sequence, else camera 0 and why (an empty or partly
+        unpacked image_2 would otherwise fail, or end the run early, on a sequence camera 0 can run)."""
         folder = self.root / "sequences" / self.sequence
-        if (folder / "image_2").is_dir():
+        colour, grey = (_image_count(folder / f"image_{c}") for c in (2, 0))
+        if colour and (grey is None or colour == grey):
             return 2
-        log.warning("KITTI %s has no colour camera (%s): using the grey camera 0, so renders are scored in grey "
-                    "(data.camera=0 says this is meant)", self.sequence, folder / "image_2")
+        why = ("no colour camera" if colour is None else "an empty colour folder" if not colour
+               else f"{colour} colour images against {grey} grey ones")
+        log.warning("KITTI %s has %s (%s): using the grey camera 0, so renders are scored in grey "
+                    "(data.camera=0 says this is meant)", self.sequence, why, folder / "image_2")
         return 0
 
     def _index(self) -> SequenceIndex:

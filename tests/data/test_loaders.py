@@ -115,6 +115,17 @@ def test_kitti_auto_camera_is_the_colour_one_where_it_exists_and_says_when_it_is
     assert "no colour camera" in caplog.text and "data.camera=0" in caplog.text
 
 
+@pytest.mark.parametrize("kept, why", [(0, "an empty colour folder"), (4, "4 colour images against 6 grey ones")])
+def test_kitti_auto_camera_passes_over_an_empty_or_partly_unpacked_colour_folder(kitti, caplog, kept, why):
+    colour = kitti / "sequences" / "00" / "image_2"
+    for image in sorted(colour.iterdir())[kept:]:
+        image.unlink()
+    with caplog.at_level(logging.WARNING, logger="giga"):
+        ds = KittiOdometry(kitti)
+    assert ds.camera == 0 and len(ds) == 6
+    assert why in caplog.text and "data.camera=0" in caplog.text
+
+
 def test_kitti_corrupt_image_is_skipped(kitti):
     corrupt(kitti / "sequences" / "00" / "image_0" / "000002.png")
     ds = KittiOdometry(kitti, camera=0)
