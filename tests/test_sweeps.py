@@ -23,6 +23,18 @@ def test_submitit_runs_a_sweeps_jobs_as_the_slurm_launcher_would(tmp_path):
     assert list((sweep / ".submitit").iterdir())  # the jobs went through submitit
 
 
+def test_a_job_with_bad_input_ends_itself_not_the_sweep(tmp_path):
+    """A 22-job table must not lose its other jobs to one missing sequence: they run, and the sweep then
+    exits with 1 and one sentence naming the failed job's problem, without a traceback."""
+    sweep = tmp_path / "sweep"
+    proc = run_cli("giga", "-m", *TINY, "data.n_frames=1,6", f"hydra.sweep.dir={sweep}", cwd=tmp_path)
+    assert proc.returncode == 1, proc.stderr[-3000:]
+    assert not (sweep / "0" / "metrics.json").exists()  # refused before any frame
+    assert read_metrics(sweep / "1")["status"] == "completed"
+    assert "a job of the sweep ended with exit code 2: data: synthetic needs n_frames >= 2" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
 def test_giga_s_slurm_launcher_config_composes_on_submitit(tmp_path):
     proc = run_cli("giga", *TINY, "hydra/launcher=slurm", "--cfg", "hydra", "--package", "hydra.launcher",
                    cwd=tmp_path)

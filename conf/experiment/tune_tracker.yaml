@@ -21,6 +21,7 @@ hydra:
     direction: minimize
     n_trials: 20
     n_jobs: 1
+    max_failure_rate: 1.0  # a trial that fails is recorded as failed and the study goes on
     sampler:
       seed: 0
     params:

@@ -6,8 +6,9 @@ command line, so plugin options are selectable and listed in Hydra's own error m
 Exit codes: 0 completed, 1 failed (an error stopped the run; its outputs are written), 2 bad input
 (config or dataset, before any frame), 3 degraded (no frame processed, or most frames lost), 130
 interrupted (Ctrl-C), 143 terminated (SIGTERM, as ``docker stop``, SLURM and Kubernetes send it:
-handled as Ctrl-C, so the outputs are written). A degraded job of a sweep (``-m``) does not stop
-the sweep: its metrics.json says so.
+handled as Ctrl-C, so the outputs are written). In a sweep (``-m``) a job that does not complete
+ends only itself: the other jobs run, and the sweep exits with 1 if any failed or had bad input
+(a degraded job counts as done: its metrics.json says degraded); Ctrl-C and SIGTERM stop the sweep.
 
 ``giga resume=RUN_DIR`` continues a run that stopped (killed, out of memory, the machine lost) from
 its last checkpoint, in its own folder and with its own command line (``.hydra/overrides.yaml``).
@@ -23,6 +24,7 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
+from hydra.errors import CompactHydraException
 from omegaconf import DictConfig
 
 from giga.cli.overrides import override_key, override_problem
@@ -37,6 +39,23 @@ SPILL_DIR = "spill"  # what left memory (keyframes' depth, map pages), kept with
 
 class Terminated(KeyboardInterrupt):
     """SIGTERM, raised where the main thread is, so that the run stops as it does on Ctrl-C."""
+
+
+class JobFailed(CompactHydraException):
+    """A job of a sweep that did not complete. An exception, not ``sys.exit``: Hydra's launchers record
+    it and run the sweep's other jobs (the sweep then ends with exit code 1 and this one line; Optuna
+    marks the trial failed)."""
+
+
+def _end(code: int, reason: str) -> None:
+    """Exit with ``code``; in a sweep, end only this job (Ctrl-C and SIGTERM still stop the sweep)."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    sweeping = HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
+    if sweeping and code not in (EXIT_INTERRUPTED, EXIT_TERMINATED):
+        raise JobFailed(f"a job of the sweep ended with exit code {code}: {reason}") from None
+    sys.exit(code)
 
 
 def _terminate(signum, frame) -> None:
@@ -157,7 +176,7 @@ def run(cfg: DictConfig) -> dict:
         log.error("the run is degraded: %d of %d frames lost (eval.max_lost_fraction=%s); outputs in %s",
                   metrics["n_lost"], metrics["n_frames"], cfg.eval.get("max_lost_fraction"), run_dir)
     if code:
-        sys.exit(code)
+        _end(code, f"status {metrics['status']}, outputs in {run_dir}")
     return metrics
 
 
@@ -354,7 +373,7 @@ def _app(cfg: DictConfig) -> float | None:
     except GigaError as exc:
         log.error("%s", exc)
         print(f"giga: error: {exc}", file=sys.stderr, flush=True)
-        sys.exit(exit_code("failed" if isinstance(exc, OutputError) else "bad_input"))
+        _end(exit_code("failed" if isinstance(exc, OutputError) else "bad_input"), str(exc))
 
 
 def main() -> None:
