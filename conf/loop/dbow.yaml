@@ -18,7 +18,8 @@ min_relative_score: 0.8   # score / score against the previous keyframe (DBoW2's
 consecutive_hits: 1       # a candidate must be found by this many consecutive queries (authors: 3). 1: dfvo's
                           # keyframes are 12-15 m apart on straights, so a short revisit (the default street's
                           # 10 m) holds one keyframe and 3 hits can never happen; wrong places are rejected
-                          # by the geometric check (inliers, ratio), not by this gate
+                          # by the geometric check (inliers, ratio), not by this gate (docs/benchmarks.md,
+                          # "Loop detection: precision and recall")
 consistency_radius: 3     # ... each within this many keyframes of the previous one's match
 nms_radius: 25            # no second loop within this many keyframes of an accepted one, at both ends (authors: 25)
 verify:                   # the geometric check of a candidate
