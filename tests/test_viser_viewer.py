@@ -62,7 +62,7 @@ def _names(messages: list[dict], kind: str) -> set[str]:
 def test_pages_coming_and_going_during_a_run_then_the_final_state_until_ctrl_c(tmp_path):
     port = _free_port()
     args = [str(BIN / "giga"), *MAP_RUN, "data.end=12", "viewer=viser", f"viewer.port={port}", "viewer.refresh_s=0.1",
-            "viewer.map_every=1", f"hydra.run.dir={tmp_path}/run"]
+            "viewer.map_every=1", "viewer.keep_serving=true", f"hydra.run.dir={tmp_path}/run"]
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
                             env={**os.environ, "OMP_NUM_THREADS": "1", "HYDRA_FULL_ERROR": "0"})
     try:
@@ -96,7 +96,7 @@ def test_pages_coming_and_going_during_a_run_then_the_final_state_until_ctrl_c(t
 
 def _start(tmp_path: Path, port: int, *extra: str) -> subprocess.Popen:
     args = [str(BIN / "giga"), *MAP_RUN, "data.end=12", "viewer=viser", f"viewer.port={port}", *extra,
-            f"hydra.run.dir={tmp_path}/run"]
+            "viewer.keep_serving=true", f"hydra.run.dir={tmp_path}/run"]
     return subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
                             env={**os.environ, "OMP_NUM_THREADS": "1", "HYDRA_FULL_ERROR": "0"})
 
@@ -132,7 +132,8 @@ def test_headless_chromium_draws_the_path_and_the_map(tmp_path):
 def test_a_loop_closure_is_drawn_and_the_frustums_stand_at_the_final_poses(tmp_path):
     port = _free_port()
     args = [str(BIN / "giga"), *ORACLE, *NO_MAP, "loop=gt_proximity", "backend=sim3", "data.width=160",
-            "data.height=48", "viewer=viser", f"viewer.port={port}", f"hydra.run.dir={tmp_path}/run"]
+            "data.height=48", "viewer=viser", f"viewer.port={port}", "viewer.keep_serving=true",
+            f"hydra.run.dir={tmp_path}/run"]
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     run_dir = tmp_path / "run"
     try:
@@ -184,6 +185,25 @@ def test_bad_settings_are_refused():
         ViserViewer(refresh_s=0)
     with pytest.raises(ConfigError, match="image_width"):
         ViserViewer(image_width=0)
+
+
+def test_it_keeps_serving_after_the_run_only_when_started_from_a_terminal(monkeypatch):
+    """A script, a pipe or a scheduler's job has no one to press Ctrl-C: auto lets the run exit."""
+    from giga.callbacks.viser_viewer import serves_after_the_run
+
+    class Stdin:
+        def __init__(self, tty: bool):
+            self.tty = tty
+
+        def isatty(self) -> bool:
+            return self.tty
+
+    for tty in (True, False):
+        monkeypatch.setattr("sys.stdin", Stdin(tty))
+        assert serves_after_the_run("auto") is tty
+    assert serves_after_the_run(True) and not serves_after_the_run(False)
+    with pytest.raises(ConfigError, match="viewer.keep_serving must be auto, true or false"):
+        serves_after_the_run("sometimes")
 
 
 def test_a_viewer_without_a_page_or_a_map_draws_and_stops(tmp_path):

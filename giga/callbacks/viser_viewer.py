@@ -5,8 +5,9 @@ is taken). The page shows the keyframes' path and the true one (Sim(3)-aligned t
 is), the keyframes as camera frustums (the newest ``frustum_images`` with their images), the current
 camera, loop closures as segments, the map's splats seen from the newest keyframe (every
 ``map_every`` keyframes), that view rendered beside the keyframe's image, and the run's figures.
-After the run the final map (``map.ply``) replaces the live one and the page keeps serving until
-Ctrl-C (``viewer.keep_serving=false``: the run exits as usual).
+After the run the final map (``map.ply``) replaces the live one and, when the run was started from a
+terminal, the page keeps serving until Ctrl-C (``viewer.keep_serving``: auto; true always, which
+holds a script or a sweep until it is interrupted; false: the run exits as usual).
 
 Tracking never waits for the page: the callback's events only note what changed (a pose, a
 reference to the keyframe's image), and the ``giga-viewer`` thread turns the newest state into
@@ -17,6 +18,7 @@ connect and disconnect at any time: viser keeps the scene and sends it whole to 
 from __future__ import annotations
 
 import logging
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -49,8 +51,19 @@ class _State:
     final: dict | None = None  # the run's metrics, once written (then shown with every redraw)
 
 
+def serves_after_the_run(keep_serving: bool | str) -> bool:
+    """``auto``: only where someone can end it, a run started from a terminal (not a script, a pipe or a
+    scheduler's job, which would wait for a Ctrl-C that never comes)."""
+    if keep_serving == "auto":
+        return sys.stdin is not None and sys.stdin.isatty()
+    if not isinstance(keep_serving, bool):
+        raise ConfigError(f"viewer.keep_serving must be auto, true or false, got {keep_serving!r}")
+    return keep_serving
+
+
 class ViserViewer(Callback):
-    def __init__(self, host: str = "127.0.0.1", port: int = 8080, keep_serving: bool = True, refresh_s: float = 0.5,
+    def __init__(self, host: str = "127.0.0.1", port: int = 8080, keep_serving: bool | str = "auto",
+                 refresh_s: float = 0.5,
                  map_every: int = 5, max_splats: int = 200_000, image_width: int = 320, frustum_images: int = 20,
                  dir: str | None = None):
         try:
@@ -61,7 +74,8 @@ class ViserViewer(Callback):
             raise ConfigError("viewer: refresh_s must be > 0, image_width >= 1, and map_every, max_splats and "
                               "frustum_images >= 0")
         self._viser = viser
-        self.host, self.port, self.keep_serving, self.refresh_s = host, port, keep_serving, refresh_s
+        self.host, self.port, self.refresh_s = host, port, refresh_s
+        self.keep_serving = serves_after_the_run(keep_serving)
         self.map_every, self.max_splats, self.image_width = map_every, max_splats, image_width
         self.frustum_images = frustum_images
         self.dir = Path(dir) if dir else None
