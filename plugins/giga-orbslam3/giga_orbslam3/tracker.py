@@ -54,12 +54,14 @@ class ORBSLAM3Tracker(Tracker):
     """ORB-SLAM3 monocular through ``pyorbslam3``; ``vocabulary`` None trains giga's own 6-level tree."""
 
     def __init__(self, vocabulary: str | None = None, fps: float = 10.0, pace: float = 1.0,
-                 orb: OrbExtractor = OrbExtractor(), keyframes: KeyframeSettings = KeyframeSettings()):
+                 orb: OrbExtractor = OrbExtractor(), keyframes: KeyframeSettings = KeyframeSettings(),
+                 console_log: str | None = None):
         if fps <= 0 or pace < 0:
             raise ValueError("tracker.fps must be > 0 and tracker.pace >= 0")
         _bindings()
         self.vocabulary = vocabulary_file(vocabulary)  # checked (and trained) before frame 0
         self.fps, self.pace = fps, pace
+        self.console_log = None if console_log is None else str(Path(console_log).expanduser())
         self.orb = settings(OrbExtractor, orb, "tracker.orb")
         self.gate = settings(KeyframeSettings, keyframes, "tracker.keyframes").gate()
         self._folder = Path(tempfile.mkdtemp(prefix="giga_orbslam3_"))
@@ -104,7 +106,7 @@ class ORBSLAM3Tracker(Tracker):
         """A new ORB-SLAM3 system for a new sequence (or a new image size)."""
         self._stop()
         self._settings = write_settings(self._folder / "orbslam3.yaml", frame.intrinsics, self.fps, self.orb)
-        self._slam = SlamProcess(str(self.vocabulary), str(self._settings))
+        self._slam = SlamProcess(str(self.vocabulary), str(self._settings), self.console_log)
         self._size = (frame.width, frame.height)
         self._last: np.ndarray | None = None  # ORB-SLAM3's world_T_cam of the previous frame, None when lost
         self._velocity = np.eye(4)
@@ -121,7 +123,7 @@ class ORBSLAM3Tracker(Tracker):
             if self._restarts > MAX_RESTARTS:
                 raise RuntimeError(f"tracker=orbslam3: {exc}, {self._restarts} times in this sequence") from None
             self._slam.close()
-            self._slam = SlamProcess(str(self.vocabulary), str(self._settings))
+            self._slam = SlamProcess(str(self.vocabulary), str(self._settings), self.console_log)
             self._last = None
             return Tracked("RESTARTED", None, 0, False, np.zeros((0, 3)))
 

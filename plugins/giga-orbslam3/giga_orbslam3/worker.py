@@ -8,6 +8,7 @@ image size or a crash never reaches the process that runs giga.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +25,16 @@ class Tracked:
     points: np.ndarray  # [N, 3] the tracked map points, ORB-SLAM3's world
 
 
-def _serve(connection, vocabulary: str, settings: str) -> None:
+def _to_file(console: str | None) -> None:
+    """This process's standard output into ``console`` (appended; None: discarded): ORB-SLAM3 writes its
+    banner and its per-frame complaints there from its own threads, which would interleave with giga's."""
+    fd = os.open(console or os.devnull, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+    os.dup2(fd, 1)
+    os.close(fd)
+
+
+def _serve(connection, vocabulary: str, settings: str, console: str | None) -> None:
+    _to_file(console)
     import pyorbslam3 as pos
 
     slam = pos.Slam(vocabulary, settings, pos.Sensor.MONOCULAR, use_viewer=False)
@@ -47,10 +57,10 @@ def _serve(connection, vocabulary: str, settings: str) -> None:
 class SlamProcess:
     """One ORB-SLAM3 monocular system in a spawned process; ``track`` raises RuntimeError if it died."""
 
-    def __init__(self, vocabulary: str, settings: str):
+    def __init__(self, vocabulary: str, settings: str, console: str | None = None):
         context = mp.get_context("spawn")  # no fork of giga's threads and torch state
         self._connection, child = context.Pipe()
-        self._process = context.Process(target=_serve, args=(child, vocabulary, settings), daemon=True)
+        self._process = context.Process(target=_serve, args=(child, vocabulary, settings, console), daemon=True)
         self._process.start()
         child.close()
 

@@ -97,11 +97,14 @@ def test_without_the_bindings_the_run_falls_back_to_dfvo(monkeypatch):
 @pytest.mark.slow
 def test_giga_runs_it_on_the_embedded_street(tmp_path):
     """What a user runs after ``pip install plugins/giga-orbslam3``."""
-    run = tmp_path / "run"
+    run, console = tmp_path / "run", tmp_path / "orbslam3.log"
     done = subprocess.run([sys.executable, "-m", "giga.cli.main", "tracker=orbslam3", "depth=none", "map=none",
                            "loop=none", "backend=none", "renderer=none", "data.n_frames=40",
-                           f"hydra.run.dir={run}"], capture_output=True, text=True, cwd=tmp_path, timeout=600)
+                           f"tracker.console_log={console}", f"hydra.run.dir={run}"],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
+    # ORB-SLAM3's own messages go to its file, not into giga's output
+    assert "ORB-SLAM" in console.read_text() and "ORB-SLAM" not in done.stdout
     metrics = json.loads((run / "metrics.json").read_text())
     assert metrics["status"] == "completed" and metrics["n_frames"] == 40
     assert metrics["components"]["tracker"].startswith("giga_orbslam3.tracker.ORBSLAM3Tracker")

@@ -3,6 +3,7 @@ _target_: giga_orbslam3.tracker.ORBSLAM3Tracker
 vocabulary: null            # ORB-SLAM's ORBvoc.txt, a DBoW2 .txt or giga .npz (giga-vocab -L 6); null: giga's own
 fps: 10.0                   # the camera's frame rate, as ORB-SLAM3's settings give it (keyframe spacing)
 pace: 1.0                   # each frame takes at least this fraction of the frame interval (1: real time; 0: no wait)
+console_log: null           # a file for ORB-SLAM3's own console messages (null: discarded, not mixed into giga's output)
 orb:                        # ORB-SLAM3's extractor (its KITTI settings)
   n_features: 2000
   scale_factor: 1.2
