@@ -63,9 +63,8 @@ def serves_after_the_run(keep_serving: bool | str) -> bool:
 
 class ViserViewer(Callback):
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, keep_serving: bool | str = "auto",
-                 refresh_s: float = 0.5,
-                 map_every: int = 5, max_splats: int = 200_000, image_width: int = 320, frustum_images: int = 20,
-                 dir: str | None = None):
+                 refresh_s: float = 0.5, map_every: int = 5, max_splats: int = 200_000, image_width: int = 320,
+                 frustum_images: int = 20, dir: str | None = None):
         try:
             import viser
         except ImportError as exc:
