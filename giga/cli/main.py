@@ -6,9 +6,11 @@ command line, so plugin options are selectable and listed in Hydra's own error m
 Exit codes: 0 completed, 1 failed (an error stopped the run; its outputs are written), 2 bad input
 (config or dataset, before any frame), 3 degraded (no frame processed, or most frames lost), 130
 interrupted (Ctrl-C), 143 terminated (SIGTERM, as ``docker stop``, SLURM and Kubernetes send it:
-handled as Ctrl-C, so the outputs are written). In a sweep (``-m``) a job that does not complete
-ends only itself: the other jobs run, and the sweep exits with 1 if any failed or had bad input
-(a degraded job counts as done: its metrics.json says degraded); Ctrl-C and SIGTERM stop the sweep.
+handled as Ctrl-C, so the outputs are written). In a sweep (``-m``) a job that fails or whose data
+is bad (a missing sequence) ends only itself: the other jobs run, and the sweep exits with 1 (a
+degraded job counts as done: its metrics.json says degraded); a config error (a missing
+``data.root``) is the command's, the same in every job, and stops the sweep at once with exit 2, as
+do Ctrl-C and SIGTERM.
 
 ``giga resume=RUN_DIR`` continues a run that stopped (killed, out of memory, the machine lost) from
 its last checkpoint, in its own folder and with its own command line (``.hydra/overrides.yaml``).
@@ -360,7 +362,7 @@ def _short_name(description: str | None) -> str:
 
 def _app(cfg: DictConfig) -> float | None:
     """One run; the value of ``eval.objective`` in its metrics, for a sweeper that optimises it."""
-    from giga.errors import GigaError, OutputError
+    from giga.errors import ConfigError, GigaError, OutputError
     from giga.eval.run_folder import figure_of
 
     try:
@@ -373,7 +375,10 @@ def _app(cfg: DictConfig) -> float | None:
     except GigaError as exc:
         log.error("%s", exc)
         print(f"giga: error: {exc}", file=sys.stderr, flush=True)
-        _end(exit_code("failed" if isinstance(exc, OutputError) else "bad_input"), str(exc))
+        code = exit_code("failed" if isinstance(exc, OutputError) else "bad_input")
+        if isinstance(exc, ConfigError):  # the command's mistake, the same in every job: the sweep stops here
+            sys.exit(code)
+        _end(code, str(exc))
 
 
 def main() -> None:
