@@ -7,9 +7,7 @@ import torch
 
 from giga.device import resolve_device
 from giga.errors import ConfigError
-from giga.frame_cache import cache_key, file_digest
 from giga.tracking.features.base import Features
-from giga.tracking.features.cache import FeatureCache
 from giga.tracking.features.lightglue import (
     LightGlueBackend,
     autocast,
@@ -68,20 +66,13 @@ class DiskLightGlue(LightGlueBackend):
         self.disk = DISK()
         self.disk.load_state_dict(state["extractor"])
         self.disk.eval().to(self.device)
-        self.cache = FeatureCache(cache, self.device) if cache else None
-        self._revision = file_digest(disk_path) if cache else ""
+        self.use_cache(cache, "disk", disk_path, max_keypoints=self.max_keypoints, resize_max=self.resize_max,
+                       threshold=self.detection_threshold, nms=self.nms_window, mixed=self.mixed_precision)
         self.matcher = load_lightglue(
             "disk", resolve_weights(LIGHTGLUE_WEIGHTS, lightglue_weights), self.device,
             filter_threshold=match_threshold, depth_confidence=depth_confidence,
             width_confidence=point_pruning(width_confidence, 0.99, self.device, self.mixed_precision),
             mp=self.mixed_precision)
-
-    def extract(self, image: np.ndarray) -> Features:
-        if self.cache is None:
-            return self._extract(image)
-        key = cache_key("disk", self._revision, image, max_keypoints=self.max_keypoints, resize_max=self.resize_max,
-                        threshold=self.detection_threshold, nms=self.nms_window, mixed=self.mixed_precision)
-        return self.cache.get_or_compute(key, lambda: self._extract(image))
 
     def _extract(self, image: np.ndarray) -> Features:
         small, scale = downscale(image, self.resize_max)

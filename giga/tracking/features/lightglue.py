@@ -15,7 +15,9 @@ import numpy as np
 import torch
 
 from giga.errors import ConfigError
+from giga.frame_cache import cache_key, file_digest
 from giga.tracking.features.base import FeatureBackend, Features, empty_matches
+from giga.tracking.features.cache import FeatureCache
 
 _OLD_LAYER = re.compile(r"^(self_attn|cross_attn)\.(\d+)\.")  # cvg/LightGlue's names -> kornia's
 
@@ -79,11 +81,30 @@ class LightGlueBackend(FeatureBackend):
 
     LightGlue keeps a pair when it is the best of its row and of its column of the assignment and
     scores above ``filter_threshold``; no ratio test is added on top. Subclasses set ``device`` and
-    ``matcher`` (mixed precision is LightGlue's own ``mp``) and implement ``extract``.
+    ``matcher`` (mixed precision is LightGlue's own ``mp``), implement ``_extract``, and may keep their
+    features in an on-disk cache (``use_cache``).
     """
 
     device: torch.device
     matcher: torch.nn.Module
+    _cache: FeatureCache | None = None
+
+    def use_cache(self, folder: str | None, network: str, weights: Path, **settings) -> None:
+        """Keep extracted features under ``folder`` (None: no cache), keyed by the network, its weights'
+        digest, ``settings`` (all that changes the output) and the image."""
+        if folder:
+            self._cache = FeatureCache(folder, self.device)
+            self._cache_id = (network, file_digest(weights), settings)
+
+    def extract(self, image: np.ndarray) -> Features:
+        if self._cache is None:
+            return self._extract(image)
+        network, revision, settings = self._cache_id
+        key = cache_key(network, revision, image, **settings)
+        return self._cache.get_or_compute(key, lambda: self._extract(image))
+
+    def _extract(self, image: np.ndarray) -> Features:
+        raise NotImplementedError
 
     def match(self, a: Features, b: Features) -> np.ndarray:
         if len(a) == 0 or len(b) == 0:

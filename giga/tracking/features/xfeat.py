@@ -7,9 +7,7 @@ import torch
 
 from giga.device import resolve_device
 from giga.errors import ConfigError
-from giga.frame_cache import cache_key, file_digest
 from giga.tracking.features.base import Features
-from giga.tracking.features.cache import FeatureCache
 from giga.tracking.features.lightglue import (
     LightGlueBackend,
     autocast,
@@ -57,21 +55,13 @@ class XFeatLighterGlue(LightGlueBackend):
         except RuntimeError as exc:  # missing or unexpected keys: another network's file
             raise ConfigError(f"{path} is not an XFeat checkpoint: {str(exc).splitlines()[0]}") from None
         self.xfeat.eval().to(self.device)
-        self.cache = FeatureCache(cache, self.device) if cache else None
-        self._revision = file_digest(path) if cache else ""
-        self._threshold = detection_threshold
+        self.use_cache(cache, "xfeat", path, max_keypoints=self.max_keypoints, resize_max=self.resize_max,
+                       threshold=detection_threshold, mixed=self.mixed_precision)
         self.matcher = load_lightglue(
             "xfeat", resolve_weights(LIGHTERGLUE_WEIGHTS, lighterglue_weights), self.device,
             filter_threshold=match_threshold,
             width_confidence=point_pruning(width_confidence, 0.95, self.device, self.mixed_precision),
             mp=self.mixed_precision)
-
-    def extract(self, image: np.ndarray) -> Features:
-        if self.cache is None:
-            return self._extract(image)
-        key = cache_key("xfeat", self._revision, image, max_keypoints=self.max_keypoints, resize_max=self.resize_max,
-                        threshold=self._threshold, mixed=self.mixed_precision)
-        return self.cache.get_or_compute(key, lambda: self._extract(image))
 
     def _extract(self, image: np.ndarray) -> Features:
         small, scale = downscale(image, self.resize_max)
