@@ -10,8 +10,8 @@ way, are counted apart, as ORB does not match a facade seen from its other side.
 revisit (a run of revisiting keyframes in a row: one loop closes it, and the detector's
 non-maximum suppression allows no second one nearby) and per keyframe.
 
-The KITTI revisit is ``tests/loop/test_kitti_revisit.py``'s: KITTI 06 forward on the even frames and
-back over the odd ones, with landmarks triangulated from the ground-truth poses.
+The KITTI revisit is ``giga.testing.revisit``'s (the loop tests'): KITTI 06 forward on the even frames
+and back over the odd ones, with landmarks triangulated from the ground-truth poses.
 
     python experiments/bench/bench_loop_detection.py [--frames 8000] [--keyframe-every 14] [--hits 1 3]
 """
@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import time
 from pathlib import Path
 
@@ -29,9 +28,9 @@ from _common import report
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
-from giga.data.kitti import KittiOdometry
 from giga.data.synthetic_city import SyntheticCity
 from giga.geometry import inverse
+from giga.testing import revisit
 from giga.testing.poses import pose_error
 from giga.types import DepthPrediction, Keyframe, TrackResult
 
@@ -92,10 +91,11 @@ def score(keyframes: list[Keyframe], loops, min_gap: int, radius: float, max_m: 
     closed = {lp.query_id for lp in right}
     events = runs_of(same)
     found = [e for e in events if closed & set(e)]
-    apart = [float(np.linalg.norm(poses[lp.query_id, :3, 3] - poses[lp.match_id, :3, 3])) for lp in right]
+    apart_m = [float(np.linalg.norm(poses[lp.query_id, :3, 3] - poses[lp.match_id, :3, 3])) for lp in loops]
+    apart = [d for d, ok in zip(apart_m, is_right, strict=True) if ok]
     wrong = [{"query": lp.query_id, "match": lp.match_id, "error_m": round(dt, 2), "error_deg": round(dr, 2),
-              "apart_m": round(float(np.linalg.norm(poses[lp.query_id, :3, 3] - poses[lp.match_id, :3, 3])), 1)}
-             for lp, (dt, dr), ok in zip(loops, errors, is_right, strict=True) if not ok]
+              "apart_m": round(d, 1)}
+             for lp, (dt, dr), d, ok in zip(loops, errors, apart_m, is_right, strict=True) if not ok]
     return {"keyframes": len(keyframes), "revisiting_keyframes": int(same.sum()),
             "revisiting_the_other_way": int(other.sum()), "revisits": len(events),
             "loops_accepted": len(loops), "loops_right": len(right),
@@ -115,20 +115,6 @@ def run_detector(keyframes, **overrides) -> tuple[list, float]:
     found += det.drain()
     det.close()
     return found, time.perf_counter() - start
-
-
-def kitti_revisit(data: Path):
-    sys.path.insert(0, str(ROOT / "tests" / "loop"))
-    from test_kitti_revisit import BASELINE_FRAMES, ORB, gt_landmarks
-
-    ds = KittiOdometry(data / "kitti_odometry", sequence=6)
-    frames = [ds.frame(i) for i in range(len(ds))]
-    keyframes = []
-    for i in list(range(0, 51, 2)) + list(range(49, 0, -2)):
-        other = i + BASELINE_FRAMES if i + BASELINE_FRAMES <= 50 else i - BASELINE_FRAMES
-        track = TrackResult(frames[i].gt_pose, is_keyframe=True, landmarks=gt_landmarks(frames[i], frames[other], ORB))
-        keyframes.append(Keyframe(len(keyframes), frames[i], frames[i].gt_pose, None, track))
-    return keyframes, ORB
 
 
 def main() -> None:
@@ -155,10 +141,10 @@ def main() -> None:
         figures[f"city_hits{hits}"] = {**found, "seconds": round(seconds, 1)}
         print(f"city, consecutive_hits={hits}:", figures[f"city_hits{hits}"], flush=True)
     if (Path(args.data) / "kitti_odometry").is_dir():
-        kfs, orb = kitti_revisit(Path(args.data))
+        kfs = revisit.there_and_back(Path(args.data) / "kitti_odometry")
         settings = {"min_gap": 10, "nms_radius": 4}  # the test's: 51 keyframes, not thousands
         for name, extra in (("kitti_revisit_shipped", {}),
-                            ("kitti_revisit_test_settings", {"orb": {"n_features": orb.n_features},
+                            ("kitti_revisit_test_settings", {"orb": {"n_features": revisit.ORB.n_features},
                                                              "verify": {"min_inliers": 20}})):
             for hits in args.hits:
                 loops, seconds = run_detector(kfs, consecutive_hits=hits, **settings, **extra)
