@@ -27,14 +27,14 @@ from giga.depth.ground_truth import GroundTruthDepth
 from giga.keyframe_store import KeyframeStore
 from giga.loop.dbow import DBoWLoopDetector
 from giga.loop.gt_proximity import GroundTruthProximity
-from giga.mapping.gaussians import GaussianMap
-from giga.mapping.hash_lod import HashLoDMap
-from giga.mapping.spatial_hash import VoxelHashTable
+from giga.map.gaussians import GaussianMap
+from giga.map.hash_lod import HashLoDMap
+from giga.map.spatial_hash import VoxelHashTable
 from giga.pipeline import Components, Pipeline
-from giga.render.renderers import CpuRenderer
-from giga.tracking.dfvo.tracker import DFVOTracker
-from giga.tracking.features.opencv import SIFTFeatures
-from giga.tracking.photometric.tracker import PhotometricTracker
+from giga.renderer.renderers import CpuRenderer
+from giga.tracker.dfvo.tracker import DFVOTracker
+from giga.tracker.features.opencv import SIFTFeatures
+from giga.tracker.photometric.tracker import PhotometricTracker
 from giga.types import Frame, Intrinsics, LoopCandidate
 
 
@@ -187,7 +187,7 @@ def test_a_resumed_run_equals_the_run_never_stopped(street, tmp_path):
 
 
 def test_what_the_dataset_skipped_before_a_checkpoint_is_resumed_with_it(tmp_path):
-    from giga.tracking.ground_truth import GroundTruthTracker
+    from giga.tracker.ground_truth import GroundTruthTracker
 
     plan = CheckpointPlan(tmp_path / "checkpoint.pt", every_keyframes=2)
     first = SyntheticStreet(n_frames=20, width=160, height=48)

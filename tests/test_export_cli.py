@@ -17,8 +17,8 @@ from cli_helpers import NO_MAP, map_run_dataset, run_cli
 from giga.cli.export import main
 from giga.eval.trajectory_io import read_trajectory
 from giga.export.conventions import world_transform
-from giga.mapping.ply import load_ply
-from giga.render.renderers import CpuRenderer
+from giga.map.ply import load_ply
+from giga.renderer.renderers import CpuRenderer
 from giga.types import Camera
 
 OPENGL = np.diag([1.0, -1.0, -1.0, 1.0])

@@ -13,11 +13,11 @@ from giga.depth.ground_truth import GroundTruthDepth
 from giga.eval.views import evaluate_views
 from giga.keyframe_store import KeyframeStore
 from giga.loop.dbow import DBoWLoopDetector
-from giga.mapping.hash_lod import HashLoDMap
+from giga.map.hash_lod import HashLoDMap
 from giga.pipeline import Components, Pipeline
-from giga.render.renderers import CpuRenderer
+from giga.renderer.renderers import CpuRenderer
 from giga.testing.contracts import keyframes_from
-from giga.tracking.ground_truth import GroundTruthTracker
+from giga.tracker.ground_truth import GroundTruthTracker
 from giga.types import DepthPrediction
 
 

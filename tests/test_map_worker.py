@@ -13,12 +13,12 @@ import torch
 from giga.callbacks.base import Callback
 from giga.data.synthetic import SyntheticStreet
 from giga.depth.ground_truth import GroundTruthDepth
-from giga.mapping.hash_lod import HashLoDMap
+from giga.map.hash_lod import HashLoDMap
 from giga.pipeline import Components, Pipeline
-from giga.render.renderers import CpuRenderer
-from giga.tracking.dfvo.tracker import DFVOTracker
-from giga.tracking.features.opencv import SIFTFeatures
-from giga.tracking.ground_truth import GroundTruthTracker
+from giga.renderer.renderers import CpuRenderer
+from giga.tracker.dfvo.tracker import DFVOTracker
+from giga.tracker.features.opencv import SIFTFeatures
+from giga.tracker.ground_truth import GroundTruthTracker
 
 
 @pytest.fixture(scope="module")

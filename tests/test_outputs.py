@@ -15,7 +15,7 @@ from giga.geometry import make_pose
 from giga.outputs import frame_counts, run_status, write_run
 from giga.pipeline import Components, FrameRecord, Pipeline, RunResult
 from giga.testing.configs import composed
-from giga.tracking.ground_truth import GroundTruthTracker
+from giga.tracker.ground_truth import GroundTruthTracker
 from giga.types import TrackResult
 
 N = 12

@@ -27,7 +27,7 @@ def test_wheel_ships_the_configs_and_a_bounded_torch(wheel):
         names = set(zf.namelist())
         metadata = next(zf.read(n).decode() for n in names if n.endswith("METADATA"))
     assert "giga/conf/giga.yaml" in names
-    assert "giga/render/csrc/rasterize.h" in names, "the CPU rasteriser's sources must ship to compile"
+    assert "giga/renderer/csrc/rasterize.h" in names, "the CPU rasteriser's sources must ship to compile"
     for group in ("data", "tracker", "depth", "map", "renderer", "loop", "backend", "logger", "experiment"):
         assert any(n.startswith(f"giga/conf/{group}/") and n.endswith(".yaml") for n in names), group
     torch_req = next(line for line in metadata.splitlines() if line.startswith("Requires-Dist: torch"))

@@ -6,7 +6,7 @@ import pytest
 from giga.geometry import is_valid_pose, make_pose
 from giga.interfaces import Backend, Tracker
 from giga.pipeline import Components, Pipeline
-from giga.tracking.ground_truth import GroundTruthTracker
+from giga.tracker.ground_truth import GroundTruthTracker
 from giga.types import Frame, Intrinsics, PoseUpdates, TrackResult
 
 K = Intrinsics(50.0, 50.0, 16.0, 12.0, 32, 24)

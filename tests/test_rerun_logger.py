@@ -14,7 +14,7 @@ from cli_helpers import NO_MAP, ORACLE, SMALL, run_cli
 from giga.callbacks.rerun_logger import RECORDING, RerunLogger
 from giga.errors import ConfigError
 from giga.eval.trajectory_io import read_trajectory
-from giga.mapping.ply import load_ply
+from giga.map.ply import load_ply
 from giga.pipeline import RunResult
 
 

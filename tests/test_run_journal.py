@@ -20,7 +20,7 @@ from giga.eval.run_folder import METRICS, TRAJECTORY, claim_run_dir, fresh_run_d
 from giga.geometry import make_pose, se3_exp
 from giga.loop.gt_proximity import GroundTruthProximity
 from giga.pipeline import Components, Pipeline
-from giga.tracking.ground_truth import GroundTruthTracker
+from giga.tracker.ground_truth import GroundTruthTracker
 
 
 class DriftingTracker(GroundTruthTracker):

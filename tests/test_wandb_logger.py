@@ -17,7 +17,7 @@ def offline(monkeypatch):
 
 def test_a_resumed_run_logs_into_the_same_wandb_run(tmp_path, offline):
     run_dir = tmp_path / "kitti07-sift"
-    config = {"tracker": {"_target_": "giga.tracking.dfvo.tracker.DFVOTracker"}, "seed": 3}
+    config = {"tracker": {"_target_": "giga.tracker.dfvo.tracker.DFVOTracker"}, "seed": 3}
     first = WandbLogger(dir=str(run_dir), run_config=config)
     first.on_run_start(RunResult())
     run_id, name = first.run.id, first.run.name

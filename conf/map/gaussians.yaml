@@ -1,5 +1,5 @@
 # Plain explicit 3D Gaussians grown from depth (MonoGS-style, the paper's ablation): no voxels, no LoD, no deduplication.
-_target_: giga.mapping.gaussians.GaussianMap
+_target_: giga.map.gaussians.GaussianMap
 render_width: 480            # pixels; height in proportion, never wider than the frame
 pixel_subsample: 26          # a Gaussian per 1 in this many valid depth pixels
 initial_opacity: 0.5

@@ -5,7 +5,7 @@ defaults:
   - features: disk_lightglue
   - _self_
 
-_target_: giga.tracking.dfvo.tracker.DFVOTracker
+_target_: giga.tracker.dfvo.tracker.DFVOTracker
 min_matches: 30              # fewer matches to the reference: the frame is lost (constant-velocity prediction)
 min_inliers: 20              # fewer model inliers: the model is not trusted
 stationary_px: 0.15          # parallax (median match displacement with the rotation taken out) below this: no motion

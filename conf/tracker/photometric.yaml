@@ -1,6 +1,6 @@
 # MonoGS-style direct tracking: each pose optimised by Adam against the map's render (needs map= and
 # renderer=), from a constant-velocity prediction; keyframes by MonoGS's overlap/translation rule.
-_target_: giga.tracking.photometric.tracker.PhotometricTracker
+_target_: giga.tracker.photometric.tracker.PhotometricTracker
 render_width: 160            # pixels the view is rendered and compared at (height in proportion)
 iterations: 100              # Adam steps per frame at most (MonoGS: 100)
 lr:                          # Adam's step sizes

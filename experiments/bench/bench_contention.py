@@ -25,7 +25,7 @@ DATA = Path(os.environ.get("GIGA_TEST_DATA", Path(__file__).resolve().parents[3]
 STAGE = """
 import sys, torch
 from giga.data.kitti import KittiOdometry
-from giga.tracking.features.disk_lightglue import DiskLightGlue
+from giga.tracker.features.disk_lightglue import DiskLightGlue
 threads = int(sys.argv[2])
 if threads:
     torch.set_num_threads(threads)

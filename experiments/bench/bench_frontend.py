@@ -21,8 +21,8 @@ from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
 from giga.data.kitti import KittiOdometry
-from giga.tracking.dfvo.tracker import DFVOTracker
-from giga.tracking.features.base import FeatureBackend, Features
+from giga.tracker.dfvo.tracker import DFVOTracker
+from giga.tracker.features.base import FeatureBackend, Features
 from giga.types import TrackingContext
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -20,8 +20,8 @@ import numpy as np
 import torch
 from _common import best_of, report
 
-from giga.mapping.hash_lod import HashLoDMap
-from giga.render.renderers import CpuRenderer
+from giga.map.hash_lod import HashLoDMap
+from giga.renderer.renderers import CpuRenderer
 from giga.testing.contracts import keyframes_from, synthetic_frames
 
 

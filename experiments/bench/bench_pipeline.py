@@ -14,7 +14,7 @@ from _common import best_of, report
 from giga.callbacks.progress import ProgressCallback
 from giga.geometry import make_pose, so3_exp
 from giga.pipeline import Components, Pipeline
-from giga.tracking.ground_truth import GroundTruthTracker
+from giga.tracker.ground_truth import GroundTruthTracker
 from giga.types import Frame, Intrinsics, TrackingContext
 
 N = 5000

@@ -17,8 +17,8 @@ import numpy as np
 import torch
 from _common import best_of, report
 
-from giga.render.rasterize_cpu import extension, rasterize_cpu
-from giga.render.rasterize_torch import rasterize_torch
+from giga.renderer.rasterize_cpu import extension, rasterize_cpu
+from giga.renderer.rasterize_torch import rasterize_torch
 
 WIDTH, HEIGHT = 480, 145
 K = np.array([[278.0, 0.0, 235.0], [0.0, 278.0, 71.6], [0.0, 0.0, 1.0]])

@@ -23,9 +23,9 @@ from giga.data.kitti import KittiOdometry
 from giga.data.synthetic import SyntheticStreet
 from giga.testing import sequences
 from giga.testing.tracking_runs import run_tracker
-from giga.tracking.dfvo.tracker import DFVOTracker
-from giga.tracking.features.disk_lightglue import DiskLightGlue
-from giga.tracking.features.opencv import SIFTFeatures
+from giga.tracker.dfvo.tracker import DFVOTracker
+from giga.tracker.features.disk_lightglue import DiskLightGlue
+from giga.tracker.features.opencv import SIFTFeatures
 
 DATA = Path(os.environ.get("GIGA_TEST_DATA", Path(__file__).resolve().parents[3] / "shared" / "data"))
 AT = 25  # where the derived sequences put their event

@@ -60,8 +60,8 @@ def outputs_and_grads(rasterize, tensors, pose, K, width, height, background, dt
 
 
 def parity() -> list[dict]:
-    from giga.render.rasterize_gsplat import rasterize_gsplat
-    from giga.render.rasterize_torch import rasterize_torch
+    from giga.renderer.rasterize_gsplat import rasterize_gsplat
+    from giga.renderer.rasterize_torch import rasterize_torch
 
     results = []
     for seed, (width, height), background in [(0, (64, 48), (0.0, 0.0, 0.0)), (1, (67, 41), (1.0, 1.0, 1.0)),
@@ -77,8 +77,8 @@ def parity() -> list[dict]:
 def timing() -> dict:
     from bench_renderer import HEIGHT, WIDTH, K, street_scene
 
-    from giga.render.rasterize_gsplat import rasterize_gsplat
-    from giga.render.rasterize_torch import rasterize_torch
+    from giga.renderer.rasterize_gsplat import rasterize_gsplat
+    from giga.renderer.rasterize_torch import rasterize_torch
 
     scene = [t.cuda() for t in street_scene(50_000)]
 

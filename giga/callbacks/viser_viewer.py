@@ -263,7 +263,7 @@ class ViserViewer(Callback):
     def _final_map(self) -> None:
         if self.dir is None or not (self.dir / "map.ply").is_file():
             return
-        from giga.mapping.ply import load_ply
+        from giga.map.ply import load_ply
 
         self._splats("/map/final", load_ply(str(self.dir / "map.ply")))
         self.server.scene.remove_by_name("/map/live")

@@ -36,7 +36,7 @@ EXPORT_NOTE = "export.json"
 def _parser() -> ArgumentParser:
     from giga.export.conventions import WORLD_TRANSFORMS
     from giga.export.run_views import FRAME_CHOICES
-    from giga.mapping.ply import MAX_SH_DEGREE
+    from giga.map.ply import MAX_SH_DEGREE
 
     p = ArgumentParser(prog="giga-export", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run_dir", help="a run folder written by giga")

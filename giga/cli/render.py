@@ -131,7 +131,7 @@ def _render_camera(K: Intrinsics, width: int | None) -> Intrinsics:
 
 
 def _renderer(name: str):
-    from giga.render.renderers import CpuRenderer, GsplatRenderer, TorchRenderer
+    from giga.renderer.renderers import CpuRenderer, GsplatRenderer, TorchRenderer
 
     return {"cpu": CpuRenderer, "torch": TorchRenderer, "gsplat": GsplatRenderer}[name]()
 
@@ -142,7 +142,7 @@ def render_views(map_path: Path, poses: np.ndarray, K: Intrinsics, renderer, out
     import cv2
     import torch
 
-    from giga.mapping.ply import load_ply
+    from giga.map.ply import load_ply
     from giga.types import Camera
 
     gaussians = load_ply(str(map_path))

@@ -115,7 +115,7 @@ def most_opaque(gaussians, n: int) -> np.ndarray:
 
 def load_splats(path: Path):
     """The Gaussians of a 3DGS PLY, or a DatasetError naming the file."""
-    from giga.mapping.ply import load_ply
+    from giga.map.ply import load_ply
 
     try:
         return load_ply(str(path))

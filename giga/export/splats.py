@@ -8,7 +8,7 @@ import numpy as np
 import torch
 from scipy.spatial.transform import Rotation
 
-from giga.mapping.ply import save_ply
+from giga.map.ply import save_ply
 from giga.types import Gaussians
 
 SPLATS = "splats.ply"

@@ -33,7 +33,7 @@ import numpy as np
 from giga.geometry import hat, inverse, make_pose
 from giga.loop.features import KeyframeFeatures
 from giga.loop.structure import EDGE_DEPTH_RATIO, LoopView, Structure
-from giga.tracking.features.opencv import hamming, ratio_mutual_matches
+from giga.tracker.features.opencv import hamming, ratio_mutual_matches
 
 MIN_SCALE_POINTS = 5
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from giga.geometry import inverse, make_pose, rotation_angle_deg, so3_exp
 from giga.interfaces import Tracker
-from giga.tracking.keyframes import MotionGate
+from giga.tracker.keyframes import MotionGate
 from giga.types import TrackResult
 
 

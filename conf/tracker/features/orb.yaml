@@ -1,5 +1,5 @@
 # OpenCV ORB (no weights), matched by one Hamming distance matrix: ratio test + mutual check.
-_target_: giga.tracking.features.opencv.ORBFeatures
+_target_: giga.tracker.features.opencv.ORBFeatures
 max_keypoints: 3000
 ratio: 0.8                 # ratio test on Hamming distances
 fast_threshold: 10

@@ -1,5 +1,5 @@
 # OpenCV SIFT (no weights), matched by one L2 distance matrix: Lowe ratio test + mutual check.
-_target_: giga.tracking.features.opencv.SIFTFeatures
+_target_: giga.tracker.features.opencv.SIFTFeatures
 max_keypoints: 2048
 ratio: 0.8                 # Lowe ratio test on L2 distances
 contrast_threshold: 0.04   # OpenCV's; lower finds more keypoints, slower, no better pose (docs/benchmarks.md, "Feature backends")

@@ -17,8 +17,8 @@ from giga_orbslam3.tracker import ORBSLAM3Tracker
 
 from giga.data.kitti import KittiOdometry
 from giga.testing.tracking_runs import run_tracker
-from giga.tracking.dfvo.tracker import DFVOTracker
-from giga.tracking.features.opencv import SIFTFeatures
+from giga.tracker.dfvo.tracker import DFVOTracker
+from giga.tracker.features.opencv import SIFTFeatures
 
 DATA = Path(os.environ.get("GIGA_TEST_DATA", Path(__file__).resolve().parents[4] / "shared" / "data"))
 

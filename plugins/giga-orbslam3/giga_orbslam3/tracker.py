@@ -29,7 +29,7 @@ from giga.errors import ComponentUnavailable
 from giga.geometry import inverse, is_finite_pose, project_to_se3, se3_exp, se3_log, transform_points
 from giga.interfaces import Tracker
 from giga.settings import settings
-from giga.tracking.dfvo.flow_gate import KeyframeSettings
+from giga.tracker.dfvo.flow_gate import KeyframeSettings
 from giga.types import DepthPrediction, Frame, TrackingContext, TrackResult
 from giga_orbslam3.settings_file import OrbExtractor, write_settings
 from giga_orbslam3.vocabulary import vocabulary_file

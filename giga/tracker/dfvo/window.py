@@ -1,0 +1,138 @@
+"""The tracker's window of recent keyframes, their shared tracks, and the bundle adjustment over them.
+
+Each keyframe brings its pose in the tracker's odometry frame, its keypoints, the track id of each
+(a track is one surface point followed from match to match) and the tracker's current structure
+in its camera frame. Tracks seen by two or more keyframes of the window become the points of the
+bundle adjustment, starting from their last refined position, else from the new keyframe's
+structure. The oldest keyframes are held fixed, so the window refines only the newest motion and
+the structure while keeping the scale already decided.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from giga.checkpoint import Stateful
+from giga.geometry import inverse, transform_points
+from giga.tracker.dfvo.bundle import bundle_adjust
+
+
+@dataclass(frozen=True)
+class WindowSettings:
+    """Bundle adjustment of recent keyframes, with depth=none (``tracker.window``)."""
+
+    size: int = 8  # keyframes and their tracks adjusted together (0: off)
+    fixed: int = 2  # the oldest ones are held fixed: they keep the gauge and the scale
+    iterations: int = 5  # Levenberg-Marquardt iterations per keyframe
+    huber_px: float = 1.5  # robust (Huber) reprojection loss beyond this
+    max_error_px: float = 3.0  # observations further off leave their track
+    # a new window keyframe once this much parallax has built up since the last (px): spaced by
+    # translation, not by the keyframe gate, which fires at every frame in a turn
+    parallax_px: float = 20.0
+
+    def __post_init__(self) -> None:
+        if self.size and (self.fixed < 2 or self.size <= self.fixed):
+            raise ValueError("window.fixed must be >= 2 (position, rotation and scale) and below window.size")
+
+    def window(self) -> KeyframeWindow:
+        return KeyframeWindow(self.size, self.fixed, self.iterations, self.huber_px, self.max_error_px)
+
+@dataclass
+class WindowKeyframe:
+    odom_T_cam: np.ndarray  # [4, 4]
+    keypoints: np.ndarray  # [N, 2] px
+    track_ids: np.ndarray  # [N] int64, -1 = no track
+
+
+@dataclass(frozen=True)
+class WindowUpdate:
+    odom_T_cam: np.ndarray  # [4, 4] the newest keyframe, refined
+    points: np.ndarray  # [N, 3] its structure in its camera frame (nan = unknown), refined
+    n_points: int  # points adjusted
+    n_outliers: int  # observations dropped as outliers
+    error_px: float  # median reprojection error after the adjustment
+
+
+class KeyframeWindow(Stateful):
+    """A sliding window of ``size`` keyframes; the oldest ``fixed`` hold the gauge and the scale."""
+
+    STATE = ("_keyframes", "_ids", "_positions")
+
+    def __init__(self, size: int = 8, fixed: int = 2, iterations: int = 5, huber_px: float = 1.5,
+                 max_error_px: float = 3.0, min_observations: int = 2):
+        if size and (fixed < 2 or size <= fixed):
+            raise ValueError("window.fixed must be >= 2 (position, rotation and scale) and below window.size")
+        self.size, self.fixed, self.iterations = size, fixed, iterations
+        self.huber_px, self.max_error_px, self.min_observations = huber_px, max_error_px, min_observations
+        self.reset()
+
+    @property
+    def enabled(self) -> bool:
+        return self.size > 0
+
+    def reset(self) -> None:
+        self._keyframes: deque[WindowKeyframe] = deque(maxlen=max(self.size, 1))
+        self._ids = np.zeros(0, np.int64)  # refined tracks, sorted
+        self._positions = np.zeros((0, 3))  # [T, 3] their odometry-frame positions
+
+    def add(self, odom_T_cam: np.ndarray, keypoints: np.ndarray, track_ids: np.ndarray, points: np.ndarray,
+            K: np.ndarray) -> WindowUpdate | None:
+        """Add a keyframe and adjust the window; None while too few keyframes are in it."""
+        if not self.enabled:
+            return None
+        self._keyframes.append(WindowKeyframe(odom_T_cam.copy(), keypoints, track_ids.copy()))
+        if len(self._keyframes) <= self.fixed:
+            return None
+        kfs = list(self._keyframes)
+        cam = np.concatenate([np.full(len(kf.track_ids), i) for i, kf in enumerate(kfs)])
+        ids = np.concatenate([kf.track_ids for kf in kfs])
+        pixels = np.concatenate([kf.keypoints for kf in kfs])
+        slot = np.concatenate([np.arange(len(kf.track_ids)) for kf in kfs])
+        tracked = ids >= 0
+        cam, ids, pixels, slot = cam[tracked], ids[tracked], pixels[tracked], slot[tracked]
+        unique, pt, counts = np.unique(ids, return_inverse=True, return_counts=True)
+        X0 = self._initial_positions(unique, track_ids, points, odom_T_cam)
+        use = (counts >= self.min_observations)[pt] & np.isfinite(X0[pt, 0])
+        if not use.any():
+            return None
+        # Re-index the points that take part.
+        kept_tracks, pt_kept = np.unique(pt[use], return_inverse=True)
+        cam_T_odom = np.stack([inverse(kf.odom_T_cam) for kf in kfs])
+        fixed = np.arange(len(kfs)) < self.fixed
+        result = bundle_adjust(cam_T_odom, X0[kept_tracks], cam[use], pt_kept, pixels[use], K, fixed,
+                               iterations=self.iterations, huber_px=self.huber_px)
+        for kf, T in zip(kfs, result.cam_T_world, strict=True):
+            kf.odom_T_cam = inverse(T)
+        outlier = ~(result.errors_px <= self.max_error_px)
+        cam_u, slot_u = cam[use], slot[use]
+        for i, kf in enumerate(kfs):  # outlying observations leave their track
+            drop = outlier & (cam_u == i)
+            kf.track_ids[slot_u[drop]] = -1
+        self._ids, self._positions = unique[kept_tracks], result.points
+        newest = kfs[-1]
+        refined_points = points.copy()
+        in_newest = cam_u == len(kfs) - 1
+        good = in_newest & ~outlier
+        X_cam = transform_points(result.cam_T_world[-1], result.points[pt_kept[good]])
+        refined_points[slot_u[good]] = X_cam
+        refined_points[slot_u[in_newest & outlier]] = np.nan
+        errors = result.errors_px[np.isfinite(result.errors_px)]
+        return WindowUpdate(newest.odom_T_cam.copy(), refined_points, len(kept_tracks),
+                            int(outlier.sum()), float(np.median(errors)) if len(errors) else float("nan"))
+
+    def _initial_positions(self, unique: np.ndarray, track_ids: np.ndarray, points: np.ndarray,
+                           odom_T_cam: np.ndarray) -> np.ndarray:
+        """[T, 3] odometry-frame start of each track: its refined position, else the new keyframe's point."""
+        X0 = np.full((len(unique), 3), np.nan)
+        known = track_ids >= 0
+        fresh = transform_points(odom_T_cam, points[known])
+        where = np.searchsorted(unique, track_ids[known])
+        X0[where] = fresh
+        if len(self._ids):
+            pos = np.searchsorted(self._ids, unique)
+            hit = (pos < len(self._ids)) & (self._ids[np.minimum(pos, len(self._ids) - 1)] == unique)
+            X0[hit] = self._positions[pos[hit]]
+        return X0

@@ -1,5 +1,0 @@
-"""Tracker ``photometric``: MonoGS-style pose optimisation against the rendered map."""
-
-from giga.tracking.photometric.tracker import PhotometricTracker
-
-__all__ = ["PhotometricTracker"]

@@ -1,0 +1,150 @@
+"""The DF-VO tracker over real drives of hundreds of frames and over hard sequences made from them.
+
+KITTI 07 frames 0-159 (a slow start, speeds from 9 to 85 cm per frame, two turns) and KITTI 06
+frames 0-50 with a stop, blank frames, dropped frames, an exposure jump and a reversal inserted
+(``giga.testing.sequences``), all through the pipeline with ``depth=none``, SIFT features. The
+figures and the DISK+LightGlue runs are in ``experiments/bench/bench_tracking_long.py``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from giga.data.kitti import KittiOdometry
+from giga.geometry import inverse, make_pose, se3_exp, so3_exp
+from giga.testing import sequences
+from giga.testing.tracking_runs import run_tracker
+from giga.tracker.dfvo.bundle import bundle_adjust
+from giga.tracker.dfvo.tracker import DFVOTracker
+from giga.tracker.features.opencv import SIFTFeatures
+
+AT = 25
+
+
+def sift_tracker(**overrides) -> DFVOTracker:
+    return DFVOTracker(SIFTFeatures(contrast_threshold=0.04, resize_max=720), **overrides)
+
+
+@pytest.fixture(scope="module")
+def k06(kitti_root):
+    return list(KittiOdometry(kitti_root, "06"))
+
+
+@pytest.fixture(scope="module")
+def k06_run(k06):
+    return run_tracker(sift_tracker(), k06)
+
+
+def check_healthy(run, max_lost: int = 0):
+    assert run.all_finite()
+    rotations = run.poses[:, :3, :3]
+    assert np.abs(rotations.transpose(0, 2, 1) @ rotations - np.eye(3)).max() < 1e-9
+    assert run.lost.sum() <= max_lost
+
+
+# -- the window's solver -------------------------------------------------------------------------
+def test_bundle_adjustment_recovers_perturbed_cameras_and_points():
+    rng = np.random.default_rng(0)
+    K = np.array([[707.0, 0, 601], [0, 707, 183], [0, 0, 1]])
+    truth = np.stack([inverse(make_pose(so3_exp([0, 0.02 * i, 0]), [0.1 * i, 0, 1.0 * i])) for i in range(8)])
+    X = np.stack([rng.uniform(-15, 15, 600), rng.uniform(-3, 2, 600), rng.uniform(10, 45, 600)], axis=1)
+    cam, pt, px = [], [], []
+    for c, T in enumerate(truth):
+        Xc = X @ T[:3, :3].T + T[:3, 3]
+        uv = Xc[:, :2] / Xc[:, 2:] * 707 + [601, 183]
+        seen = np.flatnonzero((uv[:, 0] > 0) & (uv[:, 0] < 1226) & (uv[:, 1] > 0) & (uv[:, 1] < 370))
+        cam += [c] * len(seen)
+        pt += list(seen)
+        px.append(uv[seen] + rng.normal(0, 0.2, (len(seen), 2)))
+    px = np.concatenate(px)
+    px[:30] += 25.0  # mismatches
+    start = truth.copy()
+    for c in range(2, 8):
+        start[c] = se3_exp(rng.normal(0, 0.01, 6)) @ truth[c]
+    fixed = np.arange(8) < 2
+    result = bundle_adjust(start, X + rng.normal(0, 0.2, X.shape), np.array(cam), np.array(pt), px, K, fixed,
+                           iterations=15)
+
+    def centre_error(T):
+        return max(np.linalg.norm(inverse(T[c])[:3, 3] - inverse(truth[c])[:3, 3]) for c in range(8))
+    assert result.cost_after < 0.1 * result.cost_before
+    assert centre_error(result.cam_T_world) < 0.3 * centre_error(start)
+    assert np.array_equal(result.cam_T_world[:2], start[:2])  # fixed cameras stay
+    assert np.median(result.errors_px) < 0.3 and np.median(result.errors_px[:30]) > 10  # outliers stay out
+
+
+# -- real drives ---------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_kitti07_slow_start_and_turns_track_every_frame(kitti_root):
+    """The 160 frames that used to end in a non-finite pose at frame 107."""
+    run = run_tracker(sift_tracker(), list(KittiOdometry(kitti_root, "07")))
+    check_healthy(run)
+    print(f"KITTI 07 0-159, SIFT, depth=none: ATE {run.ate():.3f} m, {run.predicted.sum()} predicted")
+    assert run.predicted.sum() <= 3
+    assert run.ate() < 0.6  # measured 0.43 (target of the issue: 0.20; see docs/benchmarks.md)
+
+
+@pytest.mark.slow
+def test_kitti06_monocular(k06_run):
+    check_healthy(k06_run)
+    assert k06_run.ate() <= 0.05
+
+
+# -- hard sequences made from the real frames ----------------------------------------------------
+@pytest.mark.slow
+def test_a_stop_holds_the_pose_and_keeps_the_scale(k06, k06_run):
+    run = run_tracker(sift_tracker(), sequences.with_stop(k06, AT, 30))
+    check_healthy(run)
+    stop = slice(AT, AT + 31)
+    assert run.largest_move_m(stop) < 0.02
+    assert {d["model"] for d in run.diagnostics[AT + 1:AT + 31]} == {"stationary"}
+    assert abs(run.ate() - k06_run.ate()) < 0.02
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("white", [0, 3])
+def test_blank_frames_are_lost_then_reacquired_with_the_scale(k06, k06_run, white):
+    frames = sequences.with_blank(k06, AT, 6)
+    if white:
+        frames = sequences.with_blank(frames, AT + 6, white, value=255)
+    inserted = range(AT, AT + 6 + white)
+    run = run_tracker(sift_tracker(), frames)
+    check_healthy(run, max_lost=len(inserted))
+    assert run.lost[list(inserted)].all()
+    assert run.reacquired_within(inserted.stop) <= 5
+    assert run.ate_without(inserted) <= 0.06
+    assert all(run.diagnostics[i].get("bridged") for i in inserted)  # re-placed once tracking returned
+
+
+@pytest.mark.slow
+def test_dropped_frames_are_a_real_jump_not_a_scale_error(k06):
+    run = run_tracker(sift_tracker(), sequences.with_dropped(k06, AT, 3))
+    check_healthy(run)
+    assert run.predicted.sum() == 0
+    assert run.ate() < 0.2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("derive", [lambda f: sequences.with_exposure(f, AT, 1.6),
+                                    lambda f: sequences.with_reversal(f, AT, 5)], ids=["exposure", "reversal"])
+def test_exposure_jump_and_reversal(k06, derive):
+    run = run_tracker(sift_tracker(), derive(k06))
+    check_healthy(run)
+    assert run.ate() < 0.07
+
+
+def test_derived_sequences_follow_the_images():
+    from giga.testing.contracts import synthetic_frames
+
+    frames = list(synthetic_frames(6))
+    stop = sequences.with_stop(frames, 2, 3)
+    assert len(stop) == 9 and [f.index for f in stop] == list(range(9))
+    assert all(np.array_equal(f.gt_pose, frames[2].gt_pose) for f in stop[2:6])
+    assert not np.array_equal(stop[3].image, frames[2].image)  # fresh sensor noise
+    blank = sequences.with_blank(frames, 3, 2)
+    assert blank[3].image.max() == 0 and np.array_equal(blank[3].gt_pose, frames[2].gt_pose)
+    back = sequences.with_reversal(frames, 3, 2)
+    order = (0, 1, 2, 3, 2, 1, 2, 3, 4, 5)
+    assert all(np.array_equal(f.gt_pose, frames[i].gt_pose) for f, i in zip(back, order, strict=True))
+    assert len(sequences.with_dropped(frames, 2, 2)) == 4
