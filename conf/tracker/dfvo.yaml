@@ -53,3 +53,6 @@ window:                      # depth=none: bundle adjustment over recent keyfram
   max_error_px: 3.0          # observations further off leave their track
   parallax_px: 20.0          # a new window keyframe once this much parallax has built up since the last (px): spaced by
                              # translation, not by the keyframe gate, which fires at every frame in a turn
+  focal_sigma: 0.1           # the focal length is refined with the window, under a prior of this relative standard
+                             # deviation around the calibration's (0: the calibration is trusted as it is); a percent
+                             # off, and every turn adds scale

@@ -8,12 +8,16 @@ ATE (Sim(3), over the real frames: an inserted blank frame has no true pose), lo
 frames, frames until re-acquisition, frames/s.
 The window's cost: SIFT on KITTI 07 with the bundle-adjustment window on and off, in the same run.
 
-    python experiments/bench/bench_tracking_long.py [--only NAME ...] [--skip-disk]
+    python experiments/bench/bench_tracking_long.py [--only NAME ...] [--skip-disk] [--tracker JSON]
+
+``--tracker '{"window": {"focal_sigma": 0}}'`` runs every scenario with those tracker settings
+(nested as in ``conf/tracker/dfvo.yaml``), to measure one option's effect against the defaults.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 from pathlib import Path
 
@@ -40,7 +44,7 @@ def sift() -> SIFTFeatures:
 
 
 def disk(mixed: bool) -> DiskLightGlue:
-    return DiskLightGlue(resize_max=640, mixed_precision=mixed)  # conf/tracker/features/disk_lightglue.yaml
+    return DiskLightGlue(mixed_precision=mixed)  # the defaults of conf/tracker/features/disk_lightglue.yaml
 
 
 def scenarios(skip_disk: bool):
@@ -62,8 +66,8 @@ def scenarios(skip_disk: bool):
     yield "synthetic_walking", sift, sequences.renumber(walk, 1 / 30), {"path": True}
 
 
-def figures(name, make_features, frames, extra, window_size=None) -> dict:
-    kw = {} if window_size is None else {"window": {"size": window_size}}
+def figures(name, make_features, frames, extra, tracker: dict, window_size=None) -> dict:
+    kw = {**tracker, "window": {**tracker.get("window", {}), **({} if window_size is None else {"size": window_size})}}
     run = run_tracker(DFVOTracker(make_features(), **kw), frames)
     out = {"frames": len(frames), "ate_m": round(run.ate(), 4), "n_lost": int(run.lost.sum()),
            "n_predicted": int(run.predicted.sum()), "all_finite": run.all_finite(),
@@ -85,19 +89,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="*", help="run only these scenarios")
     parser.add_argument("--skip-disk", action="store_true", help="leave out DISK+LightGlue (minutes on 2 cores)")
+    parser.add_argument("--tracker", type=json.loads, default={}, help="tracker settings for every scenario (JSON)")
     args = parser.parse_args()
     results = {}
     for name, make, frames, extra in scenarios(args.skip_disk):
         if args.only and name not in args.only:
             continue
-        results[name] = figures(name, make, frames, extra)
+        results[name] = figures(name, make, frames, extra, args.tracker)
     if not args.only or "window_cost" in args.only:
         k07 = kitti("07")
-        on = figures("kitti07_sift_window_on", sift, k07, {})
-        off = figures("kitti07_sift_window_off", sift, k07, {}, window_size=0)
+        on = figures("kitti07_sift_window_on", sift, k07, {}, args.tracker)
+        off = figures("kitti07_sift_window_off", sift, k07, {}, args.tracker, window_size=0)
         results["window_cost"] = {"fps_on": on["fps"], "fps_off": off["fps"], "ratio": round(on["fps"] / off["fps"], 3),
                                   "ate_on": on["ate_m"], "ate_off": off["ate_m"]}
-    results["load_average"] = os.getloadavg()
+    results["tracker"], results["load_average"] = args.tracker, os.getloadavg()
     report("tracking_long", results)
 
 

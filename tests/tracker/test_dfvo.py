@@ -224,7 +224,8 @@ def test_fault_injection_on_real_kitti_frames(kitti_frames):
     assert np.linalg.norm(relative(results[i - 1].pose, results[i].pose)[:3, 3]) < 1e-9
     i = kinds.index("rotated")
     d = results[i].diagnostics
-    assert d["gric_h"] < d["gric_e"] and models[i] in ("H", "PnP", "stationary")  # turned, did not move
+    # turned, did not move (low_parallax is PnP too: the refined focal length leaves a little parallax)
+    assert d["gric_h"] < d["gric_e"] and models[i] in ("H", "PnP", "low_parallax", "stationary")
     motion = relative(results[i - 1].pose, results[i].pose)
     assert rotation_angle_deg(motion[:3, :3].T @ R) < 0.2
     assert np.linalg.norm(motion[:3, 3]) < 0.05 * np.median(steps)

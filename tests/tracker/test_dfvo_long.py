@@ -44,27 +44,34 @@ def check_healthy(run, max_lost: int = 0):
 
 
 # -- the window's solver -------------------------------------------------------------------------
-def test_bundle_adjustment_recovers_perturbed_cameras_and_points():
-    rng = np.random.default_rng(0)
-    K = np.array([[707.0, 0, 601], [0, 707, 183], [0, 0, 1]])
-    truth = np.stack([inverse(make_pose(so3_exp([0, 0.02 * i, 0]), [0.1 * i, 0, 1.0 * i])) for i in range(8)])
+K_KITTI = np.array([[707.0, 0, 601], [0, 707, 183], [0, 0, 1]])
+
+
+def observed_scene(truth: np.ndarray, rng, focal: float = 1.0, noise_px: float = 0.2):
+    """Points [P, 3], and the (camera, point, pixel) of each observation by cameras ``truth`` whose
+    focal lengths are ``focal`` times K_KITTI's."""
     X = np.stack([rng.uniform(-15, 15, 600), rng.uniform(-3, 2, 600), rng.uniform(10, 45, 600)], axis=1)
     cam, pt, px = [], [], []
     for c, T in enumerate(truth):
         Xc = X @ T[:3, :3].T + T[:3, 3]
-        uv = Xc[:, :2] / Xc[:, 2:] * 707 + [601, 183]
-        seen = np.flatnonzero((uv[:, 0] > 0) & (uv[:, 0] < 1226) & (uv[:, 1] > 0) & (uv[:, 1] < 370))
+        uv = Xc[:, :2] / Xc[:, 2:] * 707 * focal + [601, 183]
+        seen = np.flatnonzero((uv[:, 0] > 0) & (uv[:, 0] < 1226) & (uv[:, 1] > 0) & (uv[:, 1] < 370) & (Xc[:, 2] > 1))
         cam += [c] * len(seen)
         pt += list(seen)
-        px.append(uv[seen] + rng.normal(0, 0.2, (len(seen), 2)))
-    px = np.concatenate(px)
+        px.append(uv[seen] + rng.normal(0, noise_px, (len(seen), 2)))
+    return X, np.array(cam), np.array(pt), np.concatenate(px)
+
+
+def test_bundle_adjustment_recovers_perturbed_cameras_and_points():
+    rng = np.random.default_rng(0)
+    truth = np.stack([inverse(make_pose(so3_exp([0, 0.02 * i, 0]), [0.1 * i, 0, 1.0 * i])) for i in range(8)])
+    X, cam, pt, px = observed_scene(truth, rng)
     px[:30] += 25.0  # mismatches
     start = truth.copy()
     for c in range(2, 8):
         start[c] = se3_exp(rng.normal(0, 0.01, 6)) @ truth[c]
     fixed = np.arange(8) < 2
-    result = bundle_adjust(start, X + rng.normal(0, 0.2, X.shape), np.array(cam), np.array(pt), px, K, fixed,
-                           iterations=15)
+    result = bundle_adjust(start, X + rng.normal(0, 0.2, X.shape), cam, pt, px, K_KITTI, fixed, iterations=15)
 
     def centre_error(T):
         return max(np.linalg.norm(inverse(T[c])[:3, 3] - inverse(truth[c])[:3, 3]) for c in range(8))
@@ -72,6 +79,33 @@ def test_bundle_adjustment_recovers_perturbed_cameras_and_points():
     assert centre_error(result.cam_T_world) < 0.3 * centre_error(start)
     assert np.array_equal(result.cam_T_world[:2], start[:2])  # fixed cameras stay
     assert np.median(result.errors_px) < 0.3 and np.median(result.errors_px[:30]) > 10  # outliers stay out
+    assert result.focal == 1.0  # not refined unless asked
+
+
+def test_bundle_adjustment_finds_a_focal_length_off_by_three_percent_in_a_turn():
+    """A turn (3 degrees a frame) seen by a camera whose true focal length is 0.97 of the calibration's."""
+    rng = np.random.default_rng(1)
+    truth = np.stack([inverse(make_pose(so3_exp([0, 0.05 * i, 0]), [0.2 * i, 0, 0.5 * i])) for i in range(8)])
+    X, cam, pt, px = observed_scene(truth, rng, focal=0.97)
+    fixed = np.arange(8) < 2
+    start = truth.copy()
+    start[2:] = [se3_exp(rng.normal(0, 0.005, 6)) @ T for T in truth[2:]]
+    X0 = X + rng.normal(0, 0.1, X.shape)
+    trusted = bundle_adjust(start, X0, cam, pt, px, K_KITTI, fixed, iterations=20)
+    refined = bundle_adjust(start, X0, cam, pt, px, K_KITTI, fixed, iterations=20, focal_sigma=0.1)
+    assert abs(refined.focal - 0.97) < 0.005, refined.focal
+    assert refined.cost_after < 0.7 * trusted.cost_after
+
+    def centre_error(T):
+        return max(np.linalg.norm(inverse(T[c])[:3, 3] - inverse(truth[c])[:3, 3]) for c in range(8))
+    # Trusted, the wrong focal length bends the turn: the cameras end further off than they started.
+    assert centre_error(refined.cam_T_world) < 0.5 * centre_error(start) < 0.05 * centre_error(trusted.cam_T_world)
+    held = bundle_adjust(start, X0, cam, pt, px, K_KITTI, fixed, iterations=20, focal_sigma=1e-4)
+    assert abs(held.focal - 1.0) < 1e-3  # a tight prior keeps the calibration
+    straight = np.stack([inverse(make_pose(np.eye(3), [0, 0, 1.0 * i])) for i in range(8)])
+    X, cam, pt, px = observed_scene(straight, rng)
+    still = bundle_adjust(straight, X, cam, pt, px, K_KITTI, fixed, iterations=20, focal_sigma=0.1)
+    assert abs(still.focal - 1.0) < 0.01  # straight ahead, with the right calibration: no drift
 
 
 # -- real drives ---------------------------------------------------------------------------------
@@ -82,7 +116,9 @@ def test_kitti07_slow_start_and_turns_track_every_frame(kitti_root):
     check_healthy(run)
     print(f"KITTI 07 0-159, SIFT, depth=none: ATE {run.ate():.3f} m, {run.predicted.sum()} predicted")
     assert run.predicted.sum() <= 3
-    assert run.ate() < 0.6  # measured 0.43 (target of the issue: 0.20; see docs/benchmarks.md)
+    assert run.ate() < 0.25  # measured 0.19 (0.43 with the calibration's focal length trusted; docs/benchmarks.md)
+    focal = [d["focal_scale"] for d in run.diagnostics if "focal_scale" in d]
+    assert 0.95 < min(focal) and max(focal) < 1.03  # the window's focal length stays near the calibration's
 
 
 @pytest.mark.slow

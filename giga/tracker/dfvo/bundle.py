@@ -10,6 +10,12 @@ The solver is the standard sparse one: per-observation Jacobians in closed form,
 Gauss-Newton system reduced to the cameras by the Schur complement (each point's 3x3 block is
 inverted on its own), so a window of ten keyframes and a few thousand points costs a dense 60x60
 solve per iteration. Everything is vectorised over observations.
+
+Optionally the focal length is refined too (``focal_sigma``): one multiplier of ``fx`` and ``fy``
+shared by every view, with a Gaussian prior around the given one. A calibration off by a percent
+leaves part of a turn's rotation in the rotation-compensated flow, so every pair's triangulation
+in a turn is biased and the scale handed from pair to pair drifts (docs/benchmarks.md); a turn's
+views constrain the focal length, straight driving hardly does, and there the prior holds it.
 """
 
 from __future__ import annotations
@@ -30,15 +36,16 @@ class BundleResult:
     cost_before: float  # robust cost (px^2) at the start and the end
     cost_after: float
     iterations: int
+    focal: float = 1.0  # the refined multiplier of K's focal lengths (1 when not refined)
 
 
-def _project(cam_T_world, points, cam, pt, K):
+def _project(cam_T_world, points, cam, pt, K, focal=1.0):
     """Camera-frame points [O, 3] and pixels [O, 2] of each observation."""
     R, t = cam_T_world[cam, :3, :3], cam_T_world[cam, :3, 3]
     Xc = np.einsum("oij,oj->oi", R, points[pt]) + t
     z = Xc[:, 2]
     with np.errstate(divide="ignore", invalid="ignore"):
-        uv = np.stack([K[0, 0] * Xc[:, 0] / z + K[0, 2], K[1, 1] * Xc[:, 1] / z + K[1, 2]], axis=1)
+        uv = np.stack([focal * K[0, 0] * Xc[:, 0] / z + K[0, 2], focal * K[1, 1] * Xc[:, 1] / z + K[1, 2]], axis=1)
     return Xc, uv
 
 
@@ -62,12 +69,15 @@ def bundle_adjust(
     iterations: int = 10,
     huber_px: float = 1.5,
     min_depth: float = 1e-6,
+    focal: float = 1.0,
+    focal_sigma: float = 0.0,
 ) -> BundleResult:
     """Refine the free cameras [C, 4, 4] (``cam_T_world``) and the points [P, 3] seen at ``pixels`` [O, 2].
 
     Observation ``o`` is point ``pt[o]`` seen by camera ``cam[o]``; ``fixed`` [C] bool marks the
     cameras held still (at least one must be, and two to hold the scale). Camera updates are left
-    perturbations ``exp(xi) cam_T_world``.
+    perturbations ``exp(xi) cam_T_world``. ``focal`` multiplies K's focal lengths; with
+    ``focal_sigma`` > 0 it is refined as well, under a prior of that standard deviation around 1.
     """
     cam_T_world, points = np.array(cam_T_world, np.float64), np.array(points, np.float64)
     cam, pt = np.asarray(cam, np.int64), np.asarray(pt, np.int64)
@@ -76,24 +86,27 @@ def bundle_adjust(
     slot = np.full(len(cam_T_world), -1)
     slot[free] = np.arange(len(free))
     n_c, n_p = len(free), len(points)
+    refine_focal = focal_sigma > 0
 
-    def evaluate(T, X):
-        Xc, uv = _project(T, X, cam, pt, K)
+    def evaluate(T, X, g):
+        Xc, uv = _project(T, X, cam, pt, K, g)
         r = uv - pixels
         in_front = (Xc[:, 2] > min_depth) & np.isfinite(r).all(axis=1)
         r = np.where(in_front[:, None], r, 0.0)
         w, cost, err = _robust(r, in_front, huber_px)
+        if refine_focal:
+            cost += ((g - 1.0) / focal_sigma) ** 2
         return Xc, r, w, cost, np.where(in_front, err, np.inf)
 
-    Xc, r, w, cost, err = evaluate(cam_T_world, points)
+    Xc, r, w, cost, err = evaluate(cam_T_world, points, focal)
     cost0, lam, done = cost, 1e-4, 0
     if n_c == 0 and n_p == 0:
-        return BundleResult(cam_T_world, points, err, cost0, cost0, 0)
+        return BundleResult(cam_T_world, points, err, cost0, cost0, 0, focal)
     obs_free = slot[cam] >= 0
     for _ in range(iterations):
         done += 1
         z = Xc[:, 2]
-        fx, fy = K[0, 0], K[1, 1]
+        fx, fy = focal * K[0, 0], focal * K[1, 1]
         dproj = np.zeros((len(z), 2, 3))  # d(uv)/d(Xc)
         dproj[:, 0, 0] = fx / z
         dproj[:, 0, 2] = -fx * Xc[:, 0] / z**2
@@ -112,9 +125,11 @@ def bundle_adjust(
         bp = _sum_by(pt, bp_o, n_p)
         Hcc = _sum_by(slot[cam[obs_free]], Hcc_o[obs_free], n_c)
         bc = _sum_by(slot[cam[obs_free]], bc_o[obs_free], n_c)
+        focal_terms = _focal_terms(Xc, K, w, r, Jc_w, Jp_w, obs_free, slot[cam], pt, n_c, n_p, focal, focal_sigma) \
+            if refine_focal else None
         improvement = 0.0
         while lam <= 1e8:  # raise the damping until a step lowers the cost
-            step = _solve(Hcc, bc, Hpp, bp, Hcp_o, slot[cam], pt, obs_free, lam)
+            step = _solve(Hcc, bc, Hpp, bp, Hcp_o, slot[cam], pt, obs_free, lam, focal_terms)
             if step is None:
                 lam *= 10.0
                 continue
@@ -122,16 +137,18 @@ def bundle_adjust(
             for i, c in enumerate(free):
                 T_new[c] = se3_exp(step[0][i]) @ cam_T_world[c]
             X_new = points + step[1]
-            Xc_n, r_n, w_n, cost_n, err_n = evaluate(T_new, X_new)
+            g_new = focal + step[2]
+            Xc_n, r_n, w_n, cost_n, err_n = evaluate(T_new, X_new, g_new)
             if cost_n < cost:
                 improvement = (cost - cost_n) / max(cost, 1e-12)
                 cam_T_world, points, Xc, r, w, cost, err = T_new, X_new, Xc_n, r_n, w_n, cost_n, err_n
+                focal = g_new
                 lam = max(lam / 3.0, 1e-9)
                 break
             lam *= 4.0
         if improvement < 1e-6:
             break
-    return BundleResult(cam_T_world, points, err, cost0, cost, done)
+    return BundleResult(cam_T_world, points, err, cost0, cost, done, focal)
 
 
 def _sum_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
@@ -141,41 +158,69 @@ def _sum_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
     return np.stack(sums, axis=1).reshape((n, *values.shape[1:])) if sums else np.zeros((n, *values.shape[1:]))
 
 
-def _solve(Hcc, bc, Hpp, bp, Hcp_o, slot_o, pt, obs_free, lam):
-    """(camera steps [C_free, 6], point steps [P, 3]) of the damped system, or None when singular.
+def _focal_terms(Xc, K, w, r, Jc_w, Jp_w, obs_free, slot_o, pt, n_c, n_p, focal, focal_sigma):
+    """The focal multiplier's rows of the system: (H_cam_focal [C, 6], H_focal_points per observation
+    [O, 3], H_focal_focal, b_focal), its prior included."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        Jg = np.stack([K[0, 0] * Xc[:, 0] / Xc[:, 2], K[1, 1] * Xc[:, 1] / Xc[:, 2]], axis=1)  # [O, 2] d(uv)/d(focal)
+    Jg = np.where(np.isfinite(Jg), Jg, 0.0)
+    Hcg = _sum_by(slot_o[obs_free], np.einsum("oki,ok->oi", Jc_w[obs_free], Jg[obs_free]), n_c)
+    Hgp_o = np.einsum("ok,okj->oj", Jg, Jp_w)
+    prior = 1.0 / focal_sigma**2
+    Hgg = float(np.sum(w * np.sum(Jg**2, axis=1))) + prior
+    bg = -float(np.sum(w * np.sum(Jg * r, axis=1))) - prior * (focal - 1.0)
+    return Hcg, Hgp_o, Hgg, bg
+
+
+def _solve(Hcc, bc, Hpp, bp, Hcp_o, slot_o, pt, obs_free, lam, focal_terms=None):
+    """(camera steps [C_free, 6], point steps [P, 3], focal step) of the damped system, or None when singular.
 
     The point blocks are eliminated: ``S = Hcc - Hcp Hpp^-1 Hpc`` with the coupling as a sparse
-    [6 C, 3 P] matrix, so the cost grows with the observations, not with cameras x points.
+    [6 C (+1), 3 P] matrix, so the cost grows with the observations, not with cameras x points. The
+    focal multiplier, when refined, is one more row beside the cameras', coupled to every point.
     """
     n_c, n_p = len(Hcc), len(Hpp)
+    n_x = 6 * n_c + (focal_terms is not None)
     eye3 = np.eye(3)
     Hpp_d = Hpp + lam * np.einsum("pii->pi", Hpp)[:, :, None] * eye3 + 1e-9 * eye3
     det = np.linalg.det(Hpp_d)
     if not np.all(np.isfinite(det)) or np.any(np.abs(det) < 1e-300):
         return None
     Hpp_inv = np.linalg.inv(Hpp_d)  # [P, 3, 3]
-    if n_c == 0:
-        return np.zeros((0, 6)), np.einsum("pij,pj->pi", Hpp_inv, bp)
+    if n_x == 0:
+        return np.zeros((0, 6)), np.einsum("pij,pj->pi", Hpp_inv, bp), 0.0
     free_o = np.flatnonzero(obs_free)
-    rows = (slot_o[free_o, None, None] * 6 + np.arange(6)[None, :, None]).repeat(3, axis=2)
-    cols = (pt[free_o, None, None] * 3 + np.arange(3)[None, None, :]).repeat(6, axis=1)
-    Hcp = sparse.csr_matrix((Hcp_o[free_o].ravel(), (rows.ravel(), cols.ravel())), shape=(6 * n_c, 3 * n_p))
+    rows = (slot_o[free_o, None, None] * 6 + np.arange(6)[None, :, None]).repeat(3, axis=2).ravel()
+    cols = (pt[free_o, None, None] * 3 + np.arange(3)[None, None, :]).repeat(6, axis=1).ravel()
+    values = Hcp_o[free_o].ravel()
+    H_x = np.zeros((n_x, n_x))
+    for c in range(n_c):
+        H_x[6 * c:6 * c + 6, 6 * c:6 * c + 6] = Hcc[c] + lam * np.diag(np.diag(Hcc[c])) + 1e-9 * np.eye(6)
+    b_x = bc.reshape(-1)
+    if focal_terms is not None:
+        Hcg, Hgp_o, Hgg, bg = focal_terms
+        g = n_x - 1
+        rows = np.concatenate([rows, np.full(3 * len(pt), g)])
+        cols = np.concatenate([cols, (pt[:, None] * 3 + np.arange(3)).ravel()])
+        values = np.concatenate([values, Hgp_o.ravel()])
+        H_x[:g, g] = H_x[g, :g] = Hcg.reshape(-1)
+        H_x[g, g] = Hgg * (1.0 + lam) + 1e-9
+        b_x = np.append(b_x, bg)
+    Hcp = sparse.csr_matrix((values, (rows, cols)), shape=(n_x, 3 * n_p))
     p_rows = (np.arange(n_p)[:, None, None] * 3 + np.arange(3)[None, :, None]).repeat(3, axis=2)
     p_cols = (np.arange(n_p)[:, None, None] * 3 + np.arange(3)[None, None, :]).repeat(3, axis=1)
     inv_blocks = sparse.csr_matrix((Hpp_inv.ravel(), (p_rows.ravel(), p_cols.ravel())), shape=(3 * n_p, 3 * n_p))
-    Y = Hcp @ inv_blocks  # [6 C, 3 P]
-    S = -(Y @ Hcp.T).toarray()
-    damped = Hcc + lam * np.einsum("cii->ci", Hcc)[:, :, None] * np.eye(6) + 1e-9 * np.eye(6)
-    for c in range(n_c):
-        S[6 * c:6 * c + 6, 6 * c:6 * c + 6] += damped[c]
-    rhs = bc.reshape(-1) - Y @ bp.reshape(-1)
+    Y = Hcp @ inv_blocks  # [n_x, 3 P]
+    S = H_x - (Y @ Hcp.T).toarray()
+    rhs = b_x - Y @ bp.reshape(-1)
     try:
-        d_cam = np.linalg.solve(S, rhs)
+        d_x = np.linalg.solve(S, rhs)
     except np.linalg.LinAlgError:
         return None
-    if not np.isfinite(d_cam).all():
+    if not np.isfinite(d_x).all():
         return None
-    d_pt = np.einsum("pij,pj->pi", Hpp_inv, bp - (Hcp.T @ d_cam).reshape(n_p, 3))
+    d_pt = np.einsum("pij,pj->pi", Hpp_inv, bp - (Hcp.T @ d_x).reshape(n_p, 3))
     if not np.isfinite(d_pt).all():
         return None
-    return d_cam.reshape(n_c, 6), d_pt
+    d_focal = float(d_x[-1]) if focal_terms is not None else 0.0
+    return d_x[:6 * n_c].reshape(n_c, 6), d_pt, d_focal

@@ -22,10 +22,13 @@ displacement of the matches once the fitted rotation is taken out. Then
 Without a depth model, at each keyframe whose motion was measured, the window (``window``)
 bundle-adjusts the recent keyframes and the tracks they share, refining the new keyframe's pose and its structure: the
 monocular scale is then carried by points seen from many viewpoints, not re-estimated pair by pair.
+The window refines the focal length as well (``window.focal_sigma``), and every later view uses
+the refined one: a calibration a percent off makes each turn add scale.
 
 Diagnostics per frame: n_keypoints, n_matches, n_inliers, model ("init" | "E" | "H" | "PnP" |
 "stationary" | "low_parallax" | "initialising" | "predicted" | "lost"), parallax_px, scale, flow_px, keyframe,
-tracking_lost, predicted, gric_e / gric_h, reason (lost or rejected), window_* (adjustment), ms.
+tracking_lost, predicted, gric_e / gric_h, reason (lost or rejected), window_* (adjustment),
+focal_scale (the window's focal length over the calibration's), ms.
 
 Monocular scale (``depth=None``): the first pair with ``min_parallax_px`` of parallax sets the unit
 (its translation has length ``parallax / min_parallax_px``, and so do the frames before it). Each
@@ -86,7 +89,8 @@ class _View:
     keypoints: np.ndarray  # [N, 2] float64
     gray: np.ndarray  # [H, W] uint8, for the flow gate
     depth: np.ndarray | None  # [H, W] prior depth, 0 = invalid; None without a depth model
-    K: np.ndarray  # [3, 3]
+    K: np.ndarray  # [3, 3] the calibration with the tracker's focal length (``calibration`` times the window's focal)
+    calibration: np.ndarray  # [3, 3] as the dataset gives it
     points: np.ndarray  # [N, 3] structure in this camera's frame (tracker units), nan = unknown
     weights: np.ndarray  # [N] confidence of each point: summed squared parallax (rad^2), 0 = unknown
     track_ids: np.ndarray  # [N] int64: the track each keypoint continues, -1 = none yet
@@ -117,7 +121,7 @@ class DFVOTracker(Tracker, Stateful):
     """
 
     STATE = ("_ref", "_odom_ref", "_odom_prev", "_since_ref", "_velocity", "_speeds", "_scaled", "_lost", "_refine",
-             "_next_track", "_window_parallax", "gate", "window")
+             "_next_track", "_window_parallax", "_focal", "gate", "window")
 
     def __init__(
         self,
@@ -175,6 +179,7 @@ class DFVOTracker(Tracker, Stateful):
         self._refine: bool | None = None  # LK-refine matches? Decided on the first pair by their noise
         self._next_track = 0
         self._window_parallax = np.inf  # parallax since the window's newest keyframe (px)
+        self._focal = 1.0  # multiplier of the calibration's focal lengths (the window refines it)
         self.window.reset()
 
     # -- per frame ---------------------------------------------------------------------------
@@ -245,7 +250,7 @@ class DFVOTracker(Tracker, Stateful):
 
     def _adjust(self, view: _View, odom: np.ndarray, diag: dict) -> np.ndarray:
         """Bundle-adjust the window with this new keyframe; its refined odometry pose."""
-        update = self.window.add(odom, view.keypoints, view.track_ids, view.points, view.K)
+        update = self.window.add(odom, view.keypoints, view.track_ids, view.points, view.calibration, self._focal)
         if update is None or not is_finite_pose(update.odom_T_cam):
             return odom
         moved = np.linalg.norm(update.odom_T_cam[:3, 3] - odom[:3, 3])
@@ -256,6 +261,9 @@ class DFVOTracker(Tracker, Stateful):
         view.points = update.points
         view.weights = np.where(np.isfinite(view.points[:, 0]), view.weights, 0.0)
         self._odom_ref = update.odom_T_cam
+        if np.isfinite(update.focal) and update.focal > 0:
+            self._focal = update.focal
+            diag["focal_scale"] = update.focal
         diag.update(window_points=update.n_points, window_outliers=update.n_outliers,
                     window_error_px=update.error_px, window_shift=float(moved))
         return update.odom_T_cam
@@ -306,7 +314,11 @@ class DFVOTracker(Tracker, Stateful):
                 prior = cv2.resize(prior, (frame.width, frame.height), interpolation=cv2.INTER_NEAREST)
         keypoints = np.asarray(features.keypoints, np.float64).reshape(-1, 2)
         n = len(keypoints)
-        return _View(features, keypoints, to_gray(frame.image), prior, frame.intrinsics.K, np.full((n, 3), np.nan),
+        calibration = frame.intrinsics.K
+        K = calibration.copy()
+        K[0, 0] *= self._focal
+        K[1, 1] *= self._focal
+        return _View(features, keypoints, to_gray(frame.image), prior, K, calibration, np.full((n, 3), np.nan),
                      np.zeros(n), np.full(n, -1, np.int64))
 
     # -- one pair ----------------------------------------------------------------------------

@@ -32,13 +32,17 @@ class WindowSettings:
     # a new window keyframe once this much parallax has built up since the last (px): spaced by
     # translation, not by the keyframe gate, which fires at every frame in a turn
     parallax_px: float = 20.0
+    # the focal length is refined with the window, under a prior of this relative standard deviation
+    # around the calibration's (0: the calibration is trusted)
+    focal_sigma: float = 0.1
 
     def __post_init__(self) -> None:
         if self.size and (self.fixed < 2 or self.size <= self.fixed):
             raise ValueError("window.fixed must be >= 2 (position, rotation and scale) and below window.size")
 
     def window(self) -> KeyframeWindow:
-        return KeyframeWindow(self.size, self.fixed, self.iterations, self.huber_px, self.max_error_px)
+        return KeyframeWindow(self.size, self.fixed, self.iterations, self.huber_px, self.max_error_px,
+                              focal_sigma=self.focal_sigma)
 
 @dataclass
 class WindowKeyframe:
@@ -54,6 +58,7 @@ class WindowUpdate:
     n_points: int  # points adjusted
     n_outliers: int  # observations dropped as outliers
     error_px: float  # median reprojection error after the adjustment
+    focal: float = 1.0  # the multiplier of the calibration's focal lengths the window found (1: not refined)
 
 
 class KeyframeWindow(Stateful):
@@ -62,11 +67,12 @@ class KeyframeWindow(Stateful):
     STATE = ("_keyframes", "_ids", "_positions")
 
     def __init__(self, size: int = 8, fixed: int = 2, iterations: int = 5, huber_px: float = 1.5,
-                 max_error_px: float = 3.0, min_observations: int = 2):
+                 max_error_px: float = 3.0, min_observations: int = 2, focal_sigma: float = 0.1):
         if size and (fixed < 2 or size <= fixed):
             raise ValueError("window.fixed must be >= 2 (position, rotation and scale) and below window.size")
         self.size, self.fixed, self.iterations = size, fixed, iterations
         self.huber_px, self.max_error_px, self.min_observations = huber_px, max_error_px, min_observations
+        self.focal_sigma = focal_sigma
         self.reset()
 
     @property
@@ -79,8 +85,9 @@ class KeyframeWindow(Stateful):
         self._positions = np.zeros((0, 3))  # [T, 3] their odometry-frame positions
 
     def add(self, odom_T_cam: np.ndarray, keypoints: np.ndarray, track_ids: np.ndarray, points: np.ndarray,
-            K: np.ndarray) -> WindowUpdate | None:
-        """Add a keyframe and adjust the window; None while too few keyframes are in it."""
+            K: np.ndarray, focal: float = 1.0) -> WindowUpdate | None:
+        """Add a keyframe and adjust the window; None while too few keyframes are in it. ``K`` is the
+        calibration, ``focal`` the multiplier of its focal lengths the structure was made with."""
         if not self.enabled:
             return None
         self._keyframes.append(WindowKeyframe(odom_T_cam.copy(), keypoints, track_ids.copy()))
@@ -103,7 +110,8 @@ class KeyframeWindow(Stateful):
         cam_T_odom = np.stack([inverse(kf.odom_T_cam) for kf in kfs])
         fixed = np.arange(len(kfs)) < self.fixed
         result = bundle_adjust(cam_T_odom, X0[kept_tracks], cam[use], pt_kept, pixels[use], K, fixed,
-                               iterations=self.iterations, huber_px=self.huber_px)
+                               iterations=self.iterations, huber_px=self.huber_px, focal=focal,
+                               focal_sigma=self.focal_sigma)
         for kf, T in zip(kfs, result.cam_T_world, strict=True):
             kf.odom_T_cam = inverse(T)
         outlier = ~(result.errors_px <= self.max_error_px)
@@ -121,7 +129,8 @@ class KeyframeWindow(Stateful):
         refined_points[slot_u[in_newest & outlier]] = np.nan
         errors = result.errors_px[np.isfinite(result.errors_px)]
         return WindowUpdate(newest.odom_T_cam.copy(), refined_points, len(kept_tracks),
-                            int(outlier.sum()), float(np.median(errors)) if len(errors) else float("nan"))
+                            int(outlier.sum()), float(np.median(errors)) if len(errors) else float("nan"),
+                            result.focal)
 
     def _initial_positions(self, unique: np.ndarray, track_ids: np.ndarray, points: np.ndarray,
                            odom_T_cam: np.ndarray) -> np.ndarray:
