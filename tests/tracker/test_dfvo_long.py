@@ -17,6 +17,7 @@ from giga.testing import sequences
 from giga.testing.tracking_runs import run_tracker
 from giga.tracker.dfvo.bundle import bundle_adjust
 from giga.tracker.dfvo.tracker import DFVOTracker
+from giga.tracker.dfvo.window import WindowSettings
 from giga.tracker.features.opencv import SIFTFeatures
 
 AT = 25
@@ -106,6 +107,8 @@ def test_bundle_adjustment_finds_a_focal_length_off_by_three_percent_in_a_turn()
     X, cam, pt, px = observed_scene(straight, rng)
     still = bundle_adjust(straight, X, cam, pt, px, K_KITTI, fixed, iterations=20, focal_sigma=0.1)
     assert abs(still.focal - 1.0) < 0.01  # straight ahead, with the right calibration: no drift
+    with pytest.raises(ValueError, match="window.focal_sigma must be >= 0"):
+        WindowSettings(focal_sigma=-0.1)
 
 
 # -- real drives ---------------------------------------------------------------------------------

@@ -261,9 +261,8 @@ class DFVOTracker(Tracker, Stateful):
         view.points = update.points
         view.weights = np.where(np.isfinite(view.points[:, 0]), view.weights, 0.0)
         self._odom_ref = update.odom_T_cam
-        if np.isfinite(update.focal) and update.focal > 0:
-            self._focal = update.focal
-            diag["focal_scale"] = update.focal
+        if self.window.focal_sigma > 0:
+            self._focal = diag["focal_scale"] = update.focal
         diag.update(window_points=update.n_points, window_outliers=update.n_outliers,
                     window_error_px=update.error_px, window_shift=float(moved))
         return update.odom_T_cam

@@ -39,6 +39,8 @@ class WindowSettings:
     def __post_init__(self) -> None:
         if self.size and (self.fixed < 2 or self.size <= self.fixed):
             raise ValueError("window.fixed must be >= 2 (position, rotation and scale) and below window.size")
+        if not self.focal_sigma >= 0:
+            raise ValueError("window.focal_sigma must be >= 0 (0: the calibration's focal length is trusted)")
 
     def window(self) -> KeyframeWindow:
         return KeyframeWindow(self.size, self.fixed, self.iterations, self.huber_px, self.max_error_px,
@@ -130,7 +132,12 @@ class KeyframeWindow(Stateful):
         errors = result.errors_px[np.isfinite(result.errors_px)]
         return WindowUpdate(newest.odom_T_cam.copy(), refined_points, len(kept_tracks),
                             int(outlier.sum()), float(np.median(errors)) if len(errors) else float("nan"),
-                            result.focal)
+                            self._believable(result.focal, focal))
+
+    def _believable(self, found: float, before: float) -> float:
+        """The window's focal multiplier, unless it is beyond three standard deviations of the prior
+        (a degenerate window, a scene of moving objects): then the one before."""
+        return found if np.isfinite(found) and abs(found - 1.0) <= 3.0 * self.focal_sigma else before
 
     def _initial_positions(self, unique: np.ndarray, track_ids: np.ndarray, points: np.ndarray,
                            odom_T_cam: np.ndarray) -> np.ndarray:
