@@ -33,6 +33,10 @@ class _Entry:
     buffers: tuple[torch.Tensor, ...] | None = None
 
 
+#: Rows moved at a time when ``keep`` compacts a buffer in place (the temporary copy's size).
+KEEP_BLOCK = 4096
+
+
 def _leaf(x: torch.Tensor) -> torch.Tensor:
     return x.detach().clone().requires_grad_(True)
 
@@ -99,11 +103,29 @@ class ParamSet(Stateful):
                 for name, e in self._entries.items() if e.space == space}
 
     def keep(self, space: str, idx: torch.Tensor) -> None:
-        """Keep only rows ``idx`` (in that order) of every tensor of ``space``, with their Adam state."""
+        """Keep only rows ``idx`` (in that order) of every tensor of ``space``, with their Adam state.
+
+        Increasing indices (rows leaving, the rest in order) are moved down within the buffers, a
+        block at a time: a copy of the whole map beside it would be the run's memory peak, and the
+        next ``append`` would have to grow new buffers again.
+        """
+        increasing = bool(len(idx) < 2 or (idx[1:] > idx[:-1]).all())
         for e in self._entries.values():
-            if e.space == space:
+            if e.space != space:
+                continue
+            if e.buffers is None or not increasing:
                 e.value, e.buffers = _leaf(e.value.detach()[idx]), None
                 e.m, e.v, e.t = e.m[idx].clone(), e.v[idx].clone(), e.t[idx].clone()
+                continue
+            n = len(idx)
+            with torch.no_grad():
+                for start in range(0, n, KEEP_BLOCK):  # row i comes from idx[i] >= i: never overwritten first
+                    rows = idx[start:start + KEEP_BLOCK]
+                    for buffer in e.buffers:
+                        buffer[start:start + len(rows)] = buffer[rows]
+            value, m, v, t = e.buffers
+            e.value = value[:n].detach().requires_grad_(True)
+            e.m, e.v, e.t = m[:n], v[:n], t[:n]
 
     def set_rows(self, name: str, idx: torch.Tensor, rows: torch.Tensor) -> None:
         """Overwrite rows ``idx`` in place, keeping their Adam state (a map moved, not learnt)."""

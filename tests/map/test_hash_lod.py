@@ -353,6 +353,29 @@ def test_rows_grow_into_spare_capacity_not_a_new_tensor_per_append():
     assert p["x"].grad.shape == (1000, 3) and p.step({"anchor": torch.arange(10)})
 
 
+def test_keeping_rows_compacts_them_in_place_with_their_adam_state(monkeypatch):
+    from giga.map import params as params_module
+    from giga.map.params import ParamSet
+
+    monkeypatch.setattr(params_module, "KEEP_BLOCK", 7)  # several blocks, one of them partial
+    p = ParamSet()
+    p.add("x", torch.zeros(0, 2), lr=0.1, space="anchor")
+    p.append("x", torch.arange(100, dtype=torch.float32).reshape(50, 2))
+    p["x"].grad = torch.ones(50, 2)
+    assert p.step({"anchor": torch.arange(0, 50, 3)})  # every third row has Adam state
+    before = p["x"].detach().clone()
+    steps, storage = p.steps("x").clone(), p["x"].untyped_storage().data_ptr()
+    kept = torch.tensor([0, 2, 3, 9, 10, 11, 30, 31, 32, 33, 34, 35, 36, 37, 49])
+    p.keep("anchor", kept)
+    assert p["x"].untyped_storage().data_ptr() == storage  # the buffers stay: no copy of the map beside it
+    assert torch.equal(p["x"].detach(), before[kept]) and torch.equal(p.steps("x"), steps[kept])
+    assert p["x"].is_leaf and p["x"].requires_grad
+    p.append("x", torch.full((3, 2), -1.0))  # into the spare rows the compaction left
+    assert p["x"].untyped_storage().data_ptr() == storage and len(p["x"]) == 18
+    p.keep("anchor", torch.tensor([17, 0, 5]))  # another order: a copy, still right
+    assert torch.equal(p["x"].detach(), torch.stack([torch.full((2,), -1.0), before[0], before[kept[5]]]))
+
+
 def test_non_finite_step_is_rolled_back_and_reported():
     kf = keyframes()[0]
     renderer = available_renderer()

@@ -115,13 +115,15 @@ def test_bundle_adjustment_finds_a_focal_length_off_by_three_percent_in_a_turn()
 @pytest.mark.slow
 def test_kitti07_slow_start_and_turns_track_every_frame(kitti_root):
     """The 160 frames that used to end in a non-finite pose at frame 107."""
-    run = run_tracker(sift_tracker(), list(KittiOdometry(kitti_root, "07")))
+    tracker = sift_tracker()
+    run = run_tracker(tracker, list(KittiOdometry(kitti_root, "07")))
     check_healthy(run)
     print(f"KITTI 07 0-159, SIFT, depth=none: ATE {run.ate():.3f} m, {run.predicted.sum()} predicted")
     assert run.predicted.sum() <= 3
     assert run.ate() < 0.25  # measured 0.19 (0.43 with the calibration's focal length trusted; docs/benchmarks.md)
     focal = [d["focal_scale"] for d in run.diagnostics if "focal_scale" in d]
     assert 0.95 < min(focal) and max(focal) < 1.03  # the window's focal length stays near the calibration's
+    assert f"focal length x{focal[-1]:.3f} of the calibration's" in tracker.describe()  # in metrics.json
 
 
 @pytest.mark.slow

@@ -164,8 +164,10 @@ class DFVOTracker(Tracker, Stateful):
         self._reset()
 
     def describe(self) -> str:
-        """With its feature backend (the precision path DISK+LightGlue took, in ``metrics.json``)."""
-        return f"{super().describe()}({self.features.describe()})"
+        """With its feature backend (the precision path DISK+LightGlue took, in ``metrics.json``) and
+        the focal length the window found, once it refined one (a calibration to check when far off)."""
+        focal = "" if self._focal == 1.0 else f", focal length x{self._focal:.3f} of the calibration's"
+        return f"{super().describe()}({self.features.describe()}{focal})"
 
     def _reset(self) -> None:
         self._ref: _View | None = None  # the last view whose motion was measured with parallax
