@@ -125,7 +125,7 @@ def bundle_adjust(
         bp = _sum_by(pt, bp_o, n_p)
         Hcc = _sum_by(slot[cam[obs_free]], Hcc_o[obs_free], n_c)
         bc = _sum_by(slot[cam[obs_free]], bc_o[obs_free], n_c)
-        focal_terms = _focal_terms(Xc, K, w, r, Jc_w, Jp_w, obs_free, slot[cam], pt, n_c, n_p, focal, focal_sigma) \
+        focal_terms = _focal_terms(Xc, K, w, r, Jc_w, Jp_w, obs_free, slot[cam], n_c, focal, focal_sigma) \
             if refine_focal else None
         improvement = 0.0
         while lam <= 1e8:  # raise the damping until a step lowers the cost
@@ -158,7 +158,7 @@ def _sum_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
     return np.stack(sums, axis=1).reshape((n, *values.shape[1:])) if sums else np.zeros((n, *values.shape[1:]))
 
 
-def _focal_terms(Xc, K, w, r, Jc_w, Jp_w, obs_free, slot_o, pt, n_c, n_p, focal, focal_sigma):
+def _focal_terms(Xc, K, w, r, Jc_w, Jp_w, obs_free, slot_o, n_c, focal, focal_sigma):
     """The focal multiplier's rows of the system: (H_cam_focal [C, 6], H_focal_points per observation
     [O, 3], H_focal_focal, b_focal), its prior included."""
     with np.errstate(divide="ignore", invalid="ignore"):
