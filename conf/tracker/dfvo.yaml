@@ -26,7 +26,7 @@ two_view:                    # E against H by GRIC
   gric_adaptive_sigma: monocular  # never | monocular | always: GRIC uses the matches' own noise (MAD of E's
                              # residuals) when below gric_sigma_px. Monocular: H there means PnP on the
                              # tracker's own, noisier structure, so H must win only on real degeneracy
-  min_cheirality_ratio: 0.1  # recoverPose must put more than this fraction of the matches in front of both cameras
+  min_cheirality_ratio: 0.1  # more than this fraction of the matches must lie in front of both cameras within 50 baselines
 structure:                   # which matches of a pair become points
   threshold_px: 1.0          # matches within this of the final epipolar geometry are triangulated
   min_parallax_deg: 0.3      # points seen under a smaller angle are not used (depth mostly noise)

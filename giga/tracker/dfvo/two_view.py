@@ -33,7 +33,12 @@ MIN_SIGMA_PX = 0.1
 #: optimisation and final polish over the inliers give E 2-3x lower trajectory error on KITTI, and
 #: whose fast variant finds H in a tenth of RANSAC's time.
 ESTIMATORS = {"ransac": (cv2.RANSAC, cv2.RANSAC), "usac": (cv2.USAC_ACCURATE, cv2.USAC_FAST)}
-
+#: recoverPose's cheirality test counts only points nearer than 50 baselines (its default). At
+#: walking speed or a slow start most of the scene lies further, so the decomposition is chosen by
+#: every point in front of both cameras (any distance), while E is judged and its inliers kept on
+#: the near points alone, whose depth the baseline can resolve.
+CHOICE_DISTANCE_BASELINES = 1e6
+NEAR_BASELINES = 50.0
 
 
 @dataclass(frozen=True)
@@ -49,7 +54,7 @@ class TwoViewSettings:
     # gric_sigma_px. Monocular: H there means PnP on the tracker's own, noisier structure, so H must
     # win only on real degeneracy
     gric_adaptive_sigma: str = "monocular"
-    min_cheirality_ratio: float = 0.1  # recoverPose must put more than this share of the matches in front of both
+    min_cheirality_ratio: float = 0.1  # more than this share of the matches must lie in front of both cameras, near
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:
@@ -238,11 +243,15 @@ def estimate_two_view(
         return TwoView("H", R, np.zeros(3), h_inliers, gric_e, gric_h)
     inliers = e_mask.ravel() > 0
     try:  # cheirality of E's inliers only: half the cost of passing all matches with a mask
-        n_front, R, t, front = cv2.recoverPose(E, p_cur[inliers], p_ref[inliers], K)
+        _, R, t, front, X = cv2.recoverPose(
+            E, p_cur[inliers], p_ref[inliers], K, distanceThresh=CHOICE_DISTANCE_BASELINES)
     except cv2.error:
         return None
-    inliers[inliers] = front.ravel() > 0
-    model = "E" if n_front > min_cheirality_ratio * m else "fail"
+    with np.errstate(divide="ignore", invalid="ignore"):  # points at infinity have X[3] = 0
+        X = X[:3] / X[3]
+        near = (front.ravel() > 0) & (X[2] < NEAR_BASELINES) & ((R @ X + t)[2] < NEAR_BASELINES)
+    inliers[inliers] = near
+    model = "E" if near.sum() > min_cheirality_ratio * m else "fail"
     return TwoView(model, R, t.ravel() / max(np.linalg.norm(t), 1e-12), inliers, gric_e, gric_h)
 
 
