@@ -78,8 +78,7 @@ def figures(name, make_features, frames, extra, tracker: dict, window_size=None)
         out["ate_m"] = round(run.ate_without(extra["inserted"]), 4)
         out["reacquired_after_frames"] = run.reacquired_within(extra["inserted"].stop)
     if "path" in extra:
-        xyz = run.gt[:, :3, 3]
-        path = float(sum(((xyz[1:] - xyz[:-1]) ** 2).sum(axis=1) ** 0.5))
+        path = run.path_m()
         out["path_m"], out["ate_pct_of_path"] = round(path, 2), round(100 * run.ate() / path, 3)
     print(name, out, flush=True)
     return out

@@ -42,6 +42,10 @@ class TrackingRun:
         stamps = np.arange(len(est), dtype=np.float64)
         return float(evaluate_trajectory(est, gt, stamps, np.zeros(len(est), bool), "sim3")["ate_rmse_m"])
 
+    def path_m(self) -> float:
+        """Length of the true path (m)."""
+        return float(np.linalg.norm(np.diff(self.gt[:, :3, 3], axis=0), axis=1).sum())
+
     def ate_without(self, inserted: range) -> float:
         """ATE over the frames that are not ``inserted`` (blank frames have no true pose to score)."""
         keep = np.ones(len(self.poses), bool)

@@ -175,6 +175,21 @@ def test_exposure_jump_and_reversal(k06, derive):
     assert run.ate() < 0.07
 
 
+@pytest.mark.slow
+def test_walking_speed_at_30_frames_per_second():
+    """A few centimetres a frame: most pairs have under a pixel of parallax, and the scale must hold."""
+    from giga.data.synthetic import SyntheticStreet
+
+    walk = sequences.renumber(list(SyntheticStreet(n_frames=3000, step_m=0.047, end=300)), 1 / 30)
+    run = run_tracker(sift_tracker(), walk)
+    check_healthy(run)
+    percent = 100 * run.ate() / run.path_m()
+    print(f"walk: ATE {percent:.2f} % of the {run.path_m():.1f} m path, {run.predicted.sum()} predicted")
+    assert run.predicted.sum() <= 10
+    # measured 0.72 (2.1 with the decomposition chosen on near points and the window held to one frame)
+    assert percent < 1.2
+
+
 def test_derived_sequences_follow_the_images():
     from giga.testing.contracts import synthetic_frames
 

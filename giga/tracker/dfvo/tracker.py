@@ -77,6 +77,9 @@ from giga.types import DepthPrediction, Frame, TrackingContext, TrackResult
 RECENT_SPEEDS, TYPICAL_SPEEDS = 5, 50
 #: Models whose translation was measured (the others are guesses or standing still).
 MEASURED = ("init", "E", "PnP", "low_parallax")
+#: The window may move a new keyframe by at most this fraction of the baseline it was measured over.
+#: (Not by one frame's motion: at walking speed window keyframes are tens of frames apart.)
+MAX_WINDOW_SHIFT = 0.5
 #: A speed jump is real when PnP and the scale fit agree on the length within this fraction.
 CONFIRM_TOLERANCE = 0.15
 
@@ -256,8 +259,7 @@ class DFVOTracker(Tracker, Stateful):
         if update is None or not is_finite_pose(update.odom_T_cam):
             return odom
         moved = np.linalg.norm(update.odom_T_cam[:3, 3] - odom[:3, 3])
-        speed = np.linalg.norm(self._velocity[:3, 3])
-        if speed > 0 and moved > speed:  # the window disagrees with the motion by a whole frame: keep the motion
+        if moved > MAX_WINDOW_SHIFT * update.baseline:  # the window contradicts the motion: keep the motion
             diag["window_rejected"] = True
             return odom
         view.points = update.points

@@ -61,6 +61,7 @@ class WindowUpdate:
     n_outliers: int  # observations dropped as outliers
     error_px: float  # median reprojection error after the adjustment
     focal: float = 1.0  # the multiplier of the calibration's focal lengths the window found (1: not refined)
+    baseline: float = float("inf")  # distance from the previous keyframe to the newest, as the tracker gave it
 
 
 class KeyframeWindow(Stateful):
@@ -92,6 +93,8 @@ class KeyframeWindow(Stateful):
         calibration, ``focal`` the multiplier of its focal lengths the structure was made with."""
         if not self.enabled:
             return None
+        baseline = float(np.linalg.norm(odom_T_cam[:3, 3] - self._keyframes[-1].odom_T_cam[:3, 3])) \
+            if self._keyframes else float("inf")
         self._keyframes.append(WindowKeyframe(odom_T_cam.copy(), keypoints, track_ids.copy()))
         if len(self._keyframes) <= self.fixed:
             return None
@@ -132,7 +135,7 @@ class KeyframeWindow(Stateful):
         errors = result.errors_px[np.isfinite(result.errors_px)]
         return WindowUpdate(newest.odom_T_cam.copy(), refined_points, len(kept_tracks),
                             int(outlier.sum()), float(np.median(errors)) if len(errors) else float("nan"),
-                            self._believable(result.focal, focal))
+                            self._believable(result.focal, focal), baseline)
 
     def _believable(self, found: float, before: float) -> float:
         """The window's focal multiplier, unless it is beyond three standard deviations of the prior
