@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 from giga.data.kitti import KittiOdometry
-from giga.geometry import inverse, make_pose, se3_exp, so3_exp
+from giga.geometry import inverse, make_pose, se3_exp, so3_exp, transform_points
 from giga.testing import sequences
 from giga.testing.tracking_runs import run_tracker
 from giga.tracker.dfvo.bundle import bundle_adjust
 from giga.tracker.dfvo.tracker import DFVOTracker
-from giga.tracker.dfvo.window import WindowSettings
+from giga.tracker.dfvo.window import KeyframeWindow, WindowSettings
 from giga.tracker.features.opencv import SIFTFeatures
 
 AT = 25
@@ -109,6 +109,27 @@ def test_bundle_adjustment_finds_a_focal_length_off_by_three_percent_in_a_turn()
     assert abs(still.focal - 1.0) < 0.01  # straight ahead, with the right calibration: no drift
     with pytest.raises(ValueError, match="window.focal_sigma must be >= 0"):
         WindowSettings(focal_sigma=-0.1)
+
+
+def test_the_window_refuses_an_adjustment_that_contradicts_the_motion_and_stays_as_it_was():
+    rng = np.random.default_rng(2)
+    truth = np.stack([inverse(make_pose(np.eye(3), [0.0, 0, 1.0 * i])) for i in range(4)])  # cam_T_world
+    X, cam, pt, px = observed_scene(truth, rng)
+
+    def keyframe(c, odom_T_cam):
+        seen = cam == c
+        points = transform_points(truth[c], X[pt[seen]])
+        return odom_T_cam, px[seen], pt[seen].astype(np.int64), points, K_KITTI
+
+    window = KeyframeWindow(size=4, fixed=2, iterations=10, focal_sigma=0)
+    assert window.add(*keyframe(0, inverse(truth[0]))) is None and window.add(*keyframe(1, inverse(truth[1]))) is None
+    wrong = make_pose(np.eye(3), [0.0, 0, 5.0])  # the tracker says 4 m from the last keyframe, the images 1 m
+    refused = window.add(*keyframe(2, wrong))
+    assert not refused.accepted and refused.shift > 2.0 and np.array_equal(refused.odom_T_cam, wrong)
+    assert len(window._keyframes) == 2 and len(window._ids) == 0  # nothing of the refused adjustment stayed
+    taken = window.add(*keyframe(2, make_pose(np.eye(3), [0.0, 0, 2.05])))
+    assert taken.accepted and np.linalg.norm(taken.odom_T_cam[:3, 3] - [0, 0, 2.0]) < 0.02
+    assert len(window._keyframes) == 3
 
 
 # -- real drives ---------------------------------------------------------------------------------

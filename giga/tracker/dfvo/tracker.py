@@ -77,9 +77,6 @@ from giga.types import DepthPrediction, Frame, TrackingContext, TrackResult
 RECENT_SPEEDS, TYPICAL_SPEEDS = 5, 50
 #: Models whose translation was measured (the others are guesses or standing still).
 MEASURED = ("init", "E", "PnP", "low_parallax")
-#: The window may move a new keyframe by at most this fraction of the baseline it was measured over.
-#: (Not by one frame's motion: at walking speed window keyframes are tens of frames apart.)
-MAX_WINDOW_SHIFT = 0.5
 #: A speed jump is real when PnP and the scale fit agree on the length within this fraction.
 CONFIRM_TOLERANCE = 0.15
 
@@ -256,10 +253,9 @@ class DFVOTracker(Tracker, Stateful):
     def _adjust(self, view: _View, odom: np.ndarray, diag: dict) -> np.ndarray:
         """Bundle-adjust the window with this new keyframe; its refined odometry pose."""
         update = self.window.add(odom, view.keypoints, view.track_ids, view.points, view.calibration, self._focal)
-        if update is None or not is_finite_pose(update.odom_T_cam):
+        if update is None:
             return odom
-        moved = np.linalg.norm(update.odom_T_cam[:3, 3] - odom[:3, 3])
-        if moved > MAX_WINDOW_SHIFT * update.baseline:  # the window contradicts the motion: keep the motion
+        if not update.accepted:
             diag["window_rejected"] = True
             return odom
         view.points = update.points
@@ -268,7 +264,7 @@ class DFVOTracker(Tracker, Stateful):
         if self.window.focal_sigma > 0:
             self._focal = diag["focal_scale"] = update.focal
         diag.update(window_points=update.n_points, window_outliers=update.n_outliers,
-                    window_error_px=update.error_px, window_shift=float(moved))
+                    window_error_px=update.error_px, window_shift=update.shift)
         return update.odom_T_cam
 
     def _remember_speed(self, odom: np.ndarray, model: str) -> None:

@@ -19,6 +19,11 @@ from giga.checkpoint import Stateful
 from giga.geometry import inverse, transform_points
 from giga.tracker.dfvo.bundle import bundle_adjust
 
+#: An adjustment may move the new keyframe by at most this fraction of its baseline to the previous
+#: keyframe; further, it contradicts the tracker's motion and is not taken. (Not one frame's motion:
+#: at walking speed window keyframes are tens of frames apart.)
+MAX_SHIFT = 0.5
+
 
 @dataclass(frozen=True)
 class WindowSettings:
@@ -61,7 +66,8 @@ class WindowUpdate:
     n_outliers: int  # observations dropped as outliers
     error_px: float  # median reprojection error after the adjustment
     focal: float = 1.0  # the multiplier of the calibration's focal lengths the window found (1: not refined)
-    baseline: float = float("inf")  # distance from the previous keyframe to the newest, as the tracker gave it
+    shift: float = 0.0  # how far the adjustment moved the newest keyframe from the tracker's pose
+    accepted: bool = True  # False: the adjustment contradicted the tracker's motion and was not taken
 
 
 class KeyframeWindow(Stateful):
@@ -89,16 +95,18 @@ class KeyframeWindow(Stateful):
 
     def add(self, odom_T_cam: np.ndarray, keypoints: np.ndarray, track_ids: np.ndarray, points: np.ndarray,
             K: np.ndarray, focal: float = 1.0) -> WindowUpdate | None:
-        """Add a keyframe and adjust the window; None while too few keyframes are in it. ``K`` is the
-        calibration, ``focal`` the multiplier of its focal lengths the structure was made with."""
+        """Add a keyframe and adjust the window; None while too few keyframes are in it. An adjustment
+        that contradicts the tracker's motion (``MAX_SHIFT``) or is non-finite is not taken, and the
+        keyframe does not join. ``K`` is the calibration, ``focal`` the multiplier of its focal lengths
+        the structure was made with."""
         if not self.enabled:
             return None
-        baseline = float(np.linalg.norm(odom_T_cam[:3, 3] - self._keyframes[-1].odom_T_cam[:3, 3])) \
-            if self._keyframes else float("inf")
-        self._keyframes.append(WindowKeyframe(odom_T_cam.copy(), keypoints, track_ids.copy()))
-        if len(self._keyframes) <= self.fixed:
+        new = WindowKeyframe(odom_T_cam.copy(), keypoints, track_ids.copy())
+        if len(self._keyframes) < self.fixed:
+            self._keyframes.append(new)
             return None
-        kfs = list(self._keyframes)
+        baseline = float(np.linalg.norm(odom_T_cam[:3, 3] - self._keyframes[-1].odom_T_cam[:3, 3]))
+        kfs = [*self._keyframes, new][-self.size:]
         cam = np.concatenate([np.full(len(kf.track_ids), i) for i, kf in enumerate(kfs)])
         ids = np.concatenate([kf.track_ids for kf in kfs])
         pixels = np.concatenate([kf.keypoints for kf in kfs])
@@ -108,7 +116,8 @@ class KeyframeWindow(Stateful):
         unique, pt, counts = np.unique(ids, return_inverse=True, return_counts=True)
         X0 = self._initial_positions(unique, track_ids, points, odom_T_cam)
         use = (counts >= self.min_observations)[pt] & np.isfinite(X0[pt, 0])
-        if not use.any():
+        if not use.any():  # nothing shared yet: the keyframe joins, there is nothing to adjust
+            self._keyframes.append(new)
             return None
         # Re-index the points that take part.
         kept_tracks, pt_kept = np.unique(pt[use], return_inverse=True)
@@ -117,6 +126,11 @@ class KeyframeWindow(Stateful):
         result = bundle_adjust(cam_T_odom, X0[kept_tracks], cam[use], pt_kept, pixels[use], K, fixed,
                                iterations=self.iterations, huber_px=self.huber_px, focal=focal,
                                focal_sigma=self.focal_sigma)
+        shift = float(np.linalg.norm(inverse(result.cam_T_world[-1])[:3, 3] - odom_T_cam[:3, 3]))
+        if not (np.isfinite(result.cam_T_world).all() and shift <= MAX_SHIFT * baseline):
+            # the adjustment contradicts the tracker's motion: the window stays as it was
+            return WindowUpdate(odom_T_cam.copy(), points, 0, 0, float("nan"), focal, shift, accepted=False)
+        self._keyframes.append(new)
         for kf, T in zip(kfs, result.cam_T_world, strict=True):
             kf.odom_T_cam = inverse(T)
         outlier = ~(result.errors_px <= self.max_error_px)
@@ -135,7 +149,7 @@ class KeyframeWindow(Stateful):
         errors = result.errors_px[np.isfinite(result.errors_px)]
         return WindowUpdate(newest.odom_T_cam.copy(), refined_points, len(kept_tracks),
                             int(outlier.sum()), float(np.median(errors)) if len(errors) else float("nan"),
-                            self._believable(result.focal, focal), baseline)
+                            self._believable(result.focal, focal), shift)
 
     def _believable(self, found: float, before: float) -> float:
         """The window's focal multiplier, unless it is beyond three standard deviations of the prior
