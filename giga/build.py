@@ -59,6 +59,11 @@ def check_config(cfg: DictConfig) -> None:
     alignment = cfg.get("eval", {}).get("alignment")
     if alignment not in ALIGNMENTS:  # checked now: the evaluation comes after the whole run
         raise ConfigError(f"eval.alignment must be one of {', '.join(ALIGNMENTS)}, got {alignment!r}")
+    from giga.eval.metrics_file import unknown_figure
+
+    objective = cfg.get("eval", {}).get("objective")
+    if objective and unknown_figure(str(objective)):
+        raise ConfigError(f"eval.objective: {unknown_figure(str(objective))}")
 
 
 def _is_none(node) -> bool:

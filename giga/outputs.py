@@ -19,7 +19,8 @@ from pathlib import Path
 from giga import __version__
 from giga.atomic import replacing
 from giga.errors import ConfigError
-from giga.eval.run_folder import METRICS, evaluate_run, write_json, write_trajectories
+from giga.eval.metrics_file import METRICS, SCHEMA_VERSION, write_metrics
+from giga.eval.run_folder import evaluate_run, write_trajectories
 from giga.eval.trajectory import empty_metrics
 from giga.eval.views import evaluate_views, no_image_metrics
 from giga.geometry import project_to_se3
@@ -41,7 +42,7 @@ def write_run(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dic
     path = run_dir / METRICS
     n = len(result.frames)
     metrics = _run_metrics(result, dataset, components, fallbacks, max_lost_fraction(cfg))
-    write_json(path, metrics)
+    write_metrics(path, metrics)
     if n:
         _write_trajectories(run_dir, result, metrics)
     if cfg.eval.image_metrics:
@@ -54,7 +55,7 @@ def write_run(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dic
         _loop_pictures(run_dir / "loops", result, components)
     if components.map is not None and cfg.output.save_map and n:
         metrics["map_file"] = _save_map(components.map, run_dir)
-    write_json(path, metrics)
+    write_metrics(path, metrics)
     if n:  # what the trajectory files hold, however many of them were written
         metrics = _evaluate(run_dir, cfg.eval.alignment, metrics)
     return metrics
@@ -65,6 +66,7 @@ def _run_metrics(result, dataset, components, fallbacks, max_lost: float) -> dic
     n = len(result.frames)
     counts = frame_counts(result.frames)
     metrics: dict = {
+        "schema_version": SCHEMA_VERSION,
         "status": run_status(result, counts, max_lost),
         "error": result.error,
         "n_frames": n,
@@ -142,7 +144,7 @@ def _write_trajectories(run_dir: Path, result, metrics: dict) -> None:
     except Exception as exc:  # the metrics written so far stay
         _failed("writing the trajectories")
         metrics["trajectory_note"] = f"writing the trajectories failed: {type(exc).__name__}: {exc}"
-        write_json(run_dir / METRICS, metrics)
+        write_metrics(run_dir / METRICS, metrics)
 
 
 def _evaluate(run_dir: Path, alignment: str, metrics: dict) -> dict:
@@ -154,7 +156,7 @@ def _evaluate(run_dir: Path, alignment: str, metrics: dict) -> dict:
         _failed("evaluating the trajectory")
         note = f"trajectory evaluation failed: {type(exc).__name__}: {exc}"
         metrics = {**metrics, **empty_metrics(alignment, metrics["n_frames"], note)}
-        write_json(run_dir / METRICS, metrics)
+        write_metrics(run_dir / METRICS, metrics)
         return metrics
 
 

@@ -36,4 +36,11 @@ def run_cli(
 
 
 def read_metrics(run_dir: Path) -> dict:
-    return json.loads((run_dir / "metrics.json").read_text())
+    """The run's metrics.json, checked against its JSON Schema (``giga-eval --schema``) by jsonschema."""
+    import jsonschema
+
+    from giga.eval.metrics_file import json_schema
+
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    jsonschema.validate(metrics, json_schema())
+    return metrics

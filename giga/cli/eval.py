@@ -2,6 +2,7 @@
 
     giga-eval RUN_DIR|SWEEP_DIR [--align sim3|se3|none]
     giga-eval --est EST --gt GT --format kitti|tum [--align ...] [--est-times F --gt-times F]
+    giga-eval --schema      (the JSON Schema of metrics.json)
 
 Prints the metrics as JSON on stdout; for a sweep's folder (``giga -m``), every job's, by job name.
 KITTI files pair up line by line; TUM files are associated by timestamp (evo, at most 0.01 s apart).
@@ -25,6 +26,7 @@ TUM_MAX_DIFF_S = 0.01
 def _parser() -> argparse.ArgumentParser:
     p = ArgumentParser(prog="giga-eval", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run_dir", nargs="?", help="a run folder written by giga (trajectory.txt, ...)")
+    p.add_argument("--schema", action="store_true", help="print the JSON Schema of metrics.json and exit")
     p.add_argument("--est", help="estimated trajectory file")
     p.add_argument("--gt", help="ground-truth trajectory file")
     p.add_argument("--format", choices=("kitti", "tum"), help="format of --est and --gt")
@@ -91,6 +93,11 @@ def main(argv: list[str] | None = None) -> int:
     """Run giga-eval with ``argv`` (default: the command line); 0 on success, 2 on a user error."""
     parser = _parser()
     args = parser.parse_args(argv)
+    if args.schema:
+        from giga.eval.metrics_file import json_schema
+
+        print(json.dumps(json_schema(), indent=2))
+        return 0
     try:
         metrics = _evaluate(args, parser)
     except (GigaError, ValueError) as e:

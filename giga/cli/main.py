@@ -322,21 +322,23 @@ def _seed(seed: int) -> None:
 
 
 def _summary(metrics: dict, run_dir: Path, code: int) -> None:
-    def fmt(v, unit=""):
-        return "n/a" if v is None else (f"{v:.4g}{unit}" if isinstance(v, float) else f"{v}{unit}")
+    from giga.eval.metrics_file import KEYS
+
+    def fmt(key):  # with its unit from metrics.json's table
+        v = metrics.get(key)
+        return "n/a" if v is None else (f"{v:.4g}" if isinstance(v, float) else f"{v}") + KEYS[key].unit
 
     lines = [
         f"giga {metrics['status']} (exit {code}): {metrics['n_frames']} frames, {metrics['n_keyframes']} keyframes, "
-        f"{metrics['n_loops']} loops, {fmt(metrics.get('fps'))} frames/s, peak {fmt(metrics.get('peak_rss_mb'))} MB",
+        f"{metrics['n_loops']} loops, {fmt('fps')} frames/s, peak {fmt('peak_rss_mb')}",
         f"  lost {metrics.get('n_lost', 0)}, predicted {metrics.get('n_predicted', 0)}, "
         f"stationary {metrics.get('n_stationary', 0)} frames"
         + ("" if code == 0 else "   (exit codes: 0 completed, 1 failed, 2 bad input, 3 degraded)"),
-        f"  ATE ({metrics.get('ate_alignment')}) {fmt(metrics.get('ate_rmse_m'), ' m')}   "
-        f"RPE {fmt(metrics.get('rpe_trans_m'), ' m')} / {fmt(metrics.get('rpe_rot_deg'), ' deg')}   "
-        f"KITTI drift {fmt(metrics.get('kitti_t_err_pct'), ' %')}",
-        f"  PSNR {fmt(metrics.get('psnr'), ' dB')}  SSIM {fmt(metrics.get('ssim'))}  LPIPS {fmt(metrics.get('lpips'))}",
+        f"  ATE ({metrics.get('ate_alignment')}) {fmt('ate_rmse_m')}   RPE {fmt('rpe_trans_m')} / {fmt('rpe_rot_deg')}"
+        f"   KITTI drift {fmt('kitti_t_err_pct')}",
+        f"  PSNR {fmt('psnr')}  SSIM {fmt('ssim')}  LPIPS {fmt('lpips')}",
         "  time: " + (", ".join(f"{stage} {seconds:.1f} s" for stage, seconds in metrics.get("stage_s", {}).items())
-                      or "n/a") + f" (wall {fmt(metrics.get('wall_s'), ' s')})",
+                      or "n/a") + f" (wall {fmt('wall_s')})",
         "  components: " + ", ".join(f"{g}={_short_name(c)}" for g, c in metrics["components"].items()),
     ]
     for group, f in metrics.get("fallbacks", {}).items():

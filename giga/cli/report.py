@@ -36,9 +36,14 @@ def _parser() -> ArgumentParser:
 
 
 def run(args) -> dict:
+    from giga.eval.metrics_file import unknown_figure
     from giga.eval.report import build_report, plot_report, plot_trajectories
     from giga.eval.run_folder import is_run_folder, sweep_jobs
 
+    figures = tuple(f for f in args.figures.split(",") if f)
+    for figure in figures:
+        if unknown_figure(figure):
+            raise DatasetError(f"--figures: {unknown_figure(figure)}")
     folders = [Path(f) for f in args.folders]
     for folder in folders:
         if not folder.is_dir():
@@ -52,7 +57,7 @@ def run(args) -> dict:
         for job in jobs:
             if not is_run_folder(job):
                 raise DatasetError(f"{job} is not a run folder (no metrics.json, frames.jsonl or trajectory.txt)")
-    report = build_report(jobs, tuple(f for f in args.figures.split(",") if f), args.paper)
+    report = build_report(jobs, figures, args.paper)
     out = Path(args.out) if args.out else (folders[0] if len(folders) == 1 else Path.cwd())
     out.mkdir(parents=True, exist_ok=True)
     (out / "report.md").write_text(report.markdown())

@@ -10,15 +10,15 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
 
 from giga.errors import DatasetError
+from giga.eval.metrics_file import METRICS, read_metrics
 from giga.eval.paper import PaperTable, job_settings, paper_table
-from giga.eval.run_folder import METRICS, figure_of
+from giga.eval.run_folder import figure_of
 
 FIGURES = ("status", "ate_rmse_m", "rpe_trans_m", "kitti_t_err_pct", "psnr", "ssim", "lpips", "psnr_novel",
            "fps", "peak_rss_mb")
@@ -172,10 +172,7 @@ def _metrics(job: Path) -> dict:
     path = job / METRICS
     if not path.is_file():
         return {"status": "no metrics.json"}
-    try:
-        return json.loads(path.read_text())
-    except ValueError as e:
-        raise DatasetError(f"{path} is not valid JSON ({e})") from None
+    return read_metrics(path)
 
 
 def _job_name(job: Path, jobs: list[Path]) -> str:

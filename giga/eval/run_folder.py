@@ -24,6 +24,7 @@ import numpy as np
 from giga.atomic import replacing
 from giga.errors import ConfigError, DatasetError
 from giga.eval.journal import FRAMES, read_journal
+from giga.eval.metrics_file import METRICS, merge_metrics, write_metrics
 from giga.eval.plot import plot_trajectory
 from giga.eval.trajectory import AlignmentError, align_trajectory, empty_metrics, evaluate_trajectory
 from giga.eval.trajectory_io import read_trajectory, write_kitti, write_tum
@@ -33,7 +34,6 @@ TRAJECTORY_KITTI = "trajectory_kitti.txt"
 KEYFRAMES = "keyframes.txt"
 GROUNDTRUTH = "groundtruth.txt"
 PLOT = "trajectory.png"
-METRICS = "metrics.json"
 LOCK = ".giga.lock"
 STAMP_TOLERANCE_S = 1e-6  # timestamps closer than this are the same frame
 
@@ -125,8 +125,8 @@ def claim_run_dir(run_dir: str | Path, resuming: bool = False) -> RunClaim:
     os.ftruncate(fd, 0)
     os.write(fd, f"{os.getpid()}\n".encode())
     previous = (run_dir / METRICS).read_bytes() if (run_dir / METRICS).is_file() else None
-    write_json(run_dir / METRICS, {"status": "running", "pid": os.getpid(),
-                                   "started": datetime.now(timezone.utc).isoformat(timespec="seconds")})
+    write_metrics(run_dir / METRICS, {"status": "running", "pid": os.getpid(),
+                                      "started": datetime.now(timezone.utc).isoformat(timespec="seconds")})
     return RunClaim(fd, run_dir / METRICS, previous)
 
 
@@ -237,19 +237,6 @@ def write_json(path: str | Path, values: dict[str, Any]) -> None:
         tmp.write_text(json.dumps(values, indent=2) + "\n")
 
 
-def _merge_metrics(path: Path, values: dict[str, Any]) -> dict[str, Any]:
-    """Update ``metrics.json`` with ``values``, keeping its other keys; return the merged metrics."""
-    merged: dict[str, Any] = {}
-    if path.is_file():
-        try:
-            merged = json.loads(path.read_text())
-        except json.JSONDecodeError as e:
-            raise DatasetError(f"{path} is not valid JSON ({e}): remove or repair it") from e
-    merged.update(values)
-    write_json(path, merged)
-    return merged
-
-
 def _status(run_dir: Path) -> str | None:
     try:
         return json.loads((run_dir / METRICS).read_text()).get("status")
@@ -277,7 +264,7 @@ def evaluate_run(run_dir: str | Path, alignment: str = "sim3") -> dict[str, Any]
     title = run_dir.name if metrics["ate_rmse_m"] is None else f"{run_dir.name}: ATE {metrics['ate_rmse_m']:.3f} m"
     xyz = shown[:, :3, 3]
     plot_trajectory(run_dir / PLOT, xyz, None if gt is None else gt[:, :3, 3], xyz[mask], title=title)
-    return _merge_metrics(run_dir / METRICS, metrics)
+    return merge_metrics(run_dir / METRICS, metrics)
 
 
 def figure_of(metrics: dict, key: str):
