@@ -5,34 +5,30 @@ at render size, as the hash map samples), coloured from the image, isotropic wit
 the sample spacing at that depth (0.5 z sqrt(subsample) / f), opacity 0.5. There is no
 deduplication, no pruning and no densification: the map grows with every keyframe, which is what
 the ablation measures against the voxel map. Losses, the guarded optimiser and the PLY export are
-the hash map's. A loop correction moves each Gaussian by its keyframe's correction; explicit
+the hash map's (``giga.map.base``). A loop correction moves each Gaussian by its keyframe's correction; explicit
 Gaussians can follow the rotation and scale exactly.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import torch
 
-from giga.checkpoint import Stateful
 from giga.device import resolve_device
 from giga.errors import ConfigError
-from giga.interfaces import MapRepresentation, Renderer
+from giga.map.base import SplatMap
 from giga.map.expansion import keyframe_points
-from giga.map.fitting import Decoded, fit
-from giga.map.keyframes import KeyframeRows, corrected_batches
+from giga.map.fitting import Decoded
 from giga.map.lod import frustum_visible
-from giga.map.losses import LossWeights, mapping_loss
-from giga.map.params import ParamSet
-from giga.map.ply import load_ply, save_ply
-from giga.map.views import View, ViewCache
+from giga.map.losses import LossWeights
+from giga.map.ply import load_ply
+from giga.map.views import View
 from giga.renderer.quaternions import quat_multiply
 from giga.settings import settings
-from giga.types import Camera, Gaussians, Keyframe, PoseUpdates
+from giga.types import Camera, Gaussians, Keyframe
 
 __all__ = ["GaussianMap", "load_ply"]
 
@@ -49,7 +45,7 @@ class GaussianLearningRates:
     exposure: float = 0.001  # per-keyframe exposure (log gain, bias), the first keyframe's fixed
 
 
-class GaussianMap(MapRepresentation, Stateful):
+class GaussianMap(SplatMap):
     """Explicit Gaussians (means, log-scales, quaternions, opacity and colour logits) per keyframe."""
 
     STATE = ("params", "keyframes", "keyframe_ids", "_last_view")
@@ -71,20 +67,15 @@ class GaussianMap(MapRepresentation, Stateful):
             raise ConfigError("map: iterations >= 0, pixel_subsample >= 1, render_width >= 16 and "
                               f"0 < initial_opacity < 1 are required, got {iterations}, {pixel_subsample}, "
                               f"{render_width}, {initial_opacity}")
-        self.device = resolve_device(device)
-        self.render_width, self.pixel_subsample = int(render_width), int(pixel_subsample)
-        self.initial_opacity, self.iterations = float(initial_opacity), int(iterations)
-        self.update_batch, self.seed = int(update_batch), int(seed)
-        self.weights, lr = settings(LossWeights, loss, "map.loss"), settings(GaussianLearningRates, lr, "map.lr")
-        self.params = ParamSet()
+        super().__init__(resolve_device(device), render_width, iterations, settings(LossWeights, loss, "map.loss"),
+                         update_batch, seed)
+        self.pixel_subsample, self.initial_opacity = int(pixel_subsample), float(initial_opacity)
+        lr = settings(GaussianLearningRates, lr, "map.lr")
         f32 = dict(dtype=torch.float32, device=self.device)
         for name, width, rate in (("means", 3, lr.means), ("log_scales", 3, lr.scaling), ("quats", 4, lr.rotation),
                                   ("opacity", 1, lr.opacity), ("color", 3, lr.color)):
             self.params.add(name, torch.zeros(0, width, **f32), rate, "gaussian")
-        self.keyframes = KeyframeRows(self.params, {"exposure": (2, lr.exposure)}, self.device)
-        self.keyframe_ids = torch.zeros(0, dtype=torch.int64, device=self.device)  # [N] creating keyframe
-        self._views = ViewCache(self.render_width, self.device)
-        self._last_view: dict[str, Any] = {}
+        self._add_keyframe_rows({"exposure": (2, lr.exposure)})
 
     def __len__(self) -> int:
         return len(self.keyframe_ids)
@@ -132,36 +123,26 @@ class GaussianMap(MapRepresentation, Stateful):
         self._last_view = {"n_gaussians_rendered": len(g)}
         return g
 
-    # -- optimisation ------------------------------------------------------------------------------
-    def _loss(self, out, view: View, decoded: Decoded):
-        exposure = self.params["exposure"][self.keyframes.row(view.keyframe_id)]
-        return mapping_loss(out, view, exposure, decoded.gaussians.scales, self.weights)
-
-    def optimize(self, keyframes: Sequence[Keyframe], renderer: Renderer) -> dict[str, Any]:
-        views = [self._views.view(self.keyframes.register(kf)) for kf in keyframes]
-        if not len(self) or not views:
-            return {"iterations": 0, "rolled_back": 0}
-        return fit(lambda i: views, self._decode_view, self._loss, renderer, self.params, self.iterations)
+    def _is_empty(self) -> bool:
+        return not len(self)
 
     # -- loop closure ------------------------------------------------------------------------------
-    def apply_pose_updates(self, updates: PoseUpdates) -> None:
+    def _move(self, idx: torch.Tensor, T: torch.Tensor) -> None:
+        """Explicit Gaussians follow a correction's rotation and scale exactly."""
         from kornia.geometry.conversions import rotation_matrix_to_quaternion
 
-        self.keyframes.follow(updates)
-        for idx, T in corrected_batches(updates, self.keyframe_ids, self.update_batch):
-            A, t = T[:, :3, :3], T[:, :3, 3]
-            scale = torch.linalg.det(A).abs().pow(1.0 / 3.0)  # [b]
-            q = rotation_matrix_to_quaternion((A / scale[:, None, None]).float())  # [b, 4] wxyz
-            p = self.params
-            p.set_rows("means", idx, torch.einsum("bij,bj->bi", A, p["means"][idx].detach().double()) + t)
-            p.set_rows("quats", idx, quat_multiply(q, p["quats"][idx].detach()))
-            p.set_rows("log_scales", idx, p["log_scales"][idx].detach() + torch.log(scale).float()[:, None])
+        A, t = T[:, :3, :3], T[:, :3, 3]
+        scale = torch.linalg.det(A).abs().pow(1.0 / 3.0)  # [b]
+        q = rotation_matrix_to_quaternion((A / scale[:, None, None]).float())  # [b, 4] wxyz
+        p = self.params
+        p.set_rows("means", idx, torch.einsum("bij,bj->bi", A, p["means"][idx].detach().double()) + t)
+        p.set_rows("quats", idx, quat_multiply(q, p["quats"][idx].detach()))
+        p.set_rows("log_scales", idx, p["log_scales"][idx].detach() + torch.log(scale).float()[:, None])
 
     # -- figures and export ------------------------------------------------------------------------
-    def stats(self) -> dict[str, Any]:
-        return {"n_gaussians": len(self), "n_keyframes": len(self.keyframes), **self._last_view}
+    def _sizes(self) -> dict[str, Any]:
+        return {"n_gaussians": len(self)}
 
-    def save(self, path: str) -> None:
-        """A 3DGS PLY of every Gaussian (read it back with ``load_ply``)."""
+    def all_gaussians(self) -> Gaussians:
         with torch.no_grad():
-            save_ply(path, self.decode(torch.arange(len(self), device=self.device)))
+            return self.decode(torch.arange(len(self), device=self.device))

@@ -48,22 +48,20 @@ from typing import Any
 import numpy as np
 import torch
 
-from giga.checkpoint import Stateful
 from giga.device import resolve_device
 from giga.errors import ComponentUnavailable, ConfigError
-from giga.interfaces import MapRepresentation, Renderer
+from giga.interfaces import Renderer
+from giga.map.base import SplatMap
 from giga.map.decoders import AnchorDecoder, DecoderSettings
 from giga.map.expansion import Insertion, Points, keyframe_points, level_of_points
-from giga.map.fitting import Decoded, fit, torch_threads
-from giga.map.keyframes import KeyframeRows, corrected_batches
+from giga.map.fitting import Decoded
 from giga.map.lod import LevelsOfDetail, frustum_visible, lod_mask
-from giga.map.losses import LossWeights, mapping_loss, refine_loss
+from giga.map.losses import LossWeights
 from giga.map.pages import AnchorPages, Paging
-from giga.map.params import ParamSet
 from giga.map.patches import pixel_patches
-from giga.map.ply import load_ply, save_ply
+from giga.map.ply import load_ply
 from giga.map.spatial_hash import VoxelHashTable
-from giga.map.views import View, ViewCache
+from giga.map.views import View
 from giga.renderer.inputs import ALPHA_MIN
 from giga.settings import settings
 from giga.types import Camera, Gaussians, Keyframe, PoseUpdates
@@ -97,7 +95,7 @@ class AnchorLearningRates:
     exposure: float = 0.01  # per-keyframe exposure (log gain, bias), the first keyframe's fixed
 
 
-class HashLoDMap(MapRepresentation, Stateful):
+class HashLoDMap(SplatMap):
     """Hierarchical hash level-of-detail Gaussian map (GigaSLAM; one level is Scaffold-GS-like)."""
 
     STATE = ("params", "keyframes", "positions", "levels", "keyframe_ids", "_tables", "_last_view", "_pages")
@@ -120,25 +118,24 @@ class HashLoDMap(MapRepresentation, Stateful):
         device: str = "auto",
         seed: int = 0,
     ):
-        self.device = resolve_device(device)
-        if cpu_fallback and self.device.type == "cpu":
+        device = resolve_device(device)
+        if cpu_fallback and device.type == "cpu":
             raise ComponentUnavailable(
                 f"{iterations} steps per keyframe over a window of views take minutes per keyframe without CUDA; "
                 f"the CPU budget keeps the map.* settings given, map.cpu_fallback=null runs this one on the CPU",
                 fallback=cpu_fallback)
         lod, decoder = settings(LevelsOfDetail, lod, "map.lod"), settings(DecoderSettings, decoder, "map.decoder")
         self.insertion = settings(Insertion, insertion, "map.insertion")
-        self.lr = settings(AnchorLearningRates, lr, "map.lr")
-        self.weights, self.paging = settings(LossWeights, loss, "map.loss"), settings(Paging, pages, "map.pages")
+        self.lr, self.paging = settings(AnchorLearningRates, lr, "map.lr"), settings(Paging, pages, "map.pages")
+        weights = settings(LossWeights, loss, "map.loss")
         if iterations < 0 or refine_iterations < 0 or render_width < 16:
             raise ConfigError("map: iterations >= 0, refine_iterations >= 0 and render_width >= 16 are required, "
                               f"got {iterations}, {refine_iterations}, {render_width}")
+        super().__init__(device, render_width, iterations, weights, update_batch, seed)
         self.voxel_sizes, self.bands = lod.used()
         self.band_slack = lod.band_slack
         self.k, self.feature_dim = decoder.n_offsets, decoder.feature_dim
-        self.render_width = int(render_width)
         self._renderer: Renderer | None = None  # the last optimize call's, for insertion.coverage_alpha
-        self.iterations, self.update_batch, self.seed = int(iterations), int(update_batch), int(seed)
         self.refine_iterations = int(refine_iterations)
         self._pages = AnchorPages()
         self.threads = threads
@@ -148,7 +145,6 @@ class HashLoDMap(MapRepresentation, Stateful):
             net = AnchorDecoder(decoder.feature_dim, decoder.n_offsets, decoder.appearance_dim, decoder.hidden_dim,
                                 decoder.initial_opacity, decoder.base_color)
         self.decoder = net.to(self.device)
-        self.params = ParamSet()
         f32 = dict(dtype=torch.float32, device=self.device)
         lr = self.lr
         self.params.add("offset", torch.zeros(0, self.k, 3, **f32), lr.offset, "anchor")
@@ -160,14 +156,10 @@ class HashLoDMap(MapRepresentation, Stateful):
         for part, rate in (("opacity", lr.mlp_opacity), ("covariance", lr.mlp_covariance), ("color", lr.mlp_color)):
             for name, p in getattr(self.decoder, part).named_parameters():
                 self.params.add(f"mlp_{part}.{name}", p, rate)
-        self.keyframes = KeyframeRows(self.params, {"appearance": (decoder.appearance_dim, lr.appearance),
-                                                    "exposure": (2, lr.exposure)}, self.device)
+        self._add_keyframe_rows({"appearance": (decoder.appearance_dim, lr.appearance), "exposure": (2, lr.exposure)})
         self.positions = torch.zeros(0, 3, **f32)  # [N, 3] anchor points (fixed, not optimised)
         self.levels = torch.zeros(0, dtype=torch.int64, device=self.device)  # [N]
-        self.keyframe_ids = torch.zeros(0, dtype=torch.int64, device=self.device)  # [N] creating keyframe
         self._tables = [VoxelHashTable() for _ in self.voxel_sizes]
-        self._views = ViewCache(self.render_width, self.device)
-        self._last_view: dict[str, Any] = {}
 
     # -- growth ------------------------------------------------------------------------------------
     def insert(self, keyframe: Keyframe) -> None:
@@ -299,53 +291,28 @@ class HashLoDMap(MapRepresentation, Stateful):
         return gaussians
 
     # -- optimisation ------------------------------------------------------------------------------
-    def _decay_offset_lr(self) -> None:
+    def _is_empty(self) -> bool:
+        return not len(self.positions)
+
+    def _before_step(self) -> None:
+        """The offsets' learning rate decays exponentially over ``lr.offset_steps`` steps."""
         lr = self.lr
         frac = min(self.params.n_steps / max(lr.offset_steps, 1), 1.0)
         self.params.set_lr("offset", lr.offset * (lr.offset_final / lr.offset) ** frac)
 
-    def _loss(self, out, view: View, decoded: Decoded):
-        exposure = self.params["exposure"][self.keyframes.row(view.keyframe_id)]
-        return mapping_loss(out, view, exposure, decoded.gaussians.scales, self.weights)
-
-    def _refine_loss(self, out, view: View, decoded: Decoded):
-        exposure = self.params["exposure"][self.keyframes.row(view.keyframe_id)]
-        return refine_loss(out, view, exposure, decoded.gaussians.scales)
-
     def optimize(self, keyframes: Sequence[Keyframe], renderer: Renderer) -> dict[str, Any]:
         self._renderer = renderer
-        views = [self._views.view(self.keyframes.register(kf)) for kf in keyframes]
-        if views and self.paging.resident_anchors is not None:
-            views = self._views_in_memory(keyframes, views)
-        if not len(self.positions) or not views:
-            return {"iterations": 0, "rolled_back": 0}
-        with torch_threads(self.threads):
-            return fit(lambda i: views, self._decode_view, self._loss, renderer, self.params, self.iterations,
-                       self._decay_offset_lr)
+        return super().optimize(keyframes, renderer)
 
-    def refine(self, keyframes: Sequence[Keyframe], renderer: Renderer) -> dict[str, Any]:
-        """Final colour refinement (the reference's, after the sequence): ``refine_iterations`` steps,
-        one random keyframe of ``keyframes`` each, 0.8 L1 + 0.2 (1 - SSIM) + 0.05 scale volume."""
-        iterations = self.refine_iterations
-        if not len(self.positions) or not len(keyframes) or not iterations:
-            return {}
-        rng = np.random.default_rng([self.seed, self.params.n_steps])
-        log.info("final refinement of the map: %d steps, one of its %d keyframes each", iterations, len(keyframes))
+    def _training_views(self, keyframes: Sequence[Keyframe], views: list[View]) -> list[View]:
+        return views if self.paging.resident_anchors is None else self._views_in_memory(keyframes, views)
 
-        def batch(i: int) -> list[View]:  # one keyframe at a time: a long run's keyframes never all in memory
-            kf = self.keyframes.register(keyframes[int(rng.integers(len(keyframes)))])
-            self._fit_budget(kf.pose[None, :3, 3])
-            return [self._views.view(kf)]
-
-        with torch_threads(self.threads):
-            return fit(batch, self._decode_view, self._refine_loss, renderer, self.params, iterations,
-                       self._decay_offset_lr, progress="final refinement")
+    def _bring_in(self, keyframe: Keyframe) -> None:
+        self._fit_budget(keyframe.pose[None, :3, 3])
 
     # -- loop closure ------------------------------------------------------------------------------
     def apply_pose_updates(self, updates: PoseUpdates) -> None:
-        self.keyframes.follow(updates)
-        for idx, T in corrected_batches(updates, self.keyframe_ids, self.update_batch):
-            self._move(idx, T)
+        super().apply_pose_updates(updates)
         if len(self._pages):  # anchors on disk: their points now, the anchors when they come back
             self._pages.follow(np.asarray(updates.keyframe_ids), updates.corrections())
         self._revoxelise()
@@ -391,13 +358,11 @@ class HashLoDMap(MapRepresentation, Stateful):
         return torch.as_tensor(np.sort(order[first]), device=self.device)
 
     # -- figures and export ------------------------------------------------------------------------
-    def stats(self) -> dict[str, Any]:
+    def _sizes(self) -> dict[str, Any]:
         return {
             "n_anchors": len(self.positions) + self._pages.n_anchors,
             "n_anchors_per_level": torch.bincount(self.levels, minlength=len(self.voxel_sizes)).tolist(),  # in memory
             **({"n_anchors_on_disk": self._pages.n_anchors} if self.paging.resident_anchors is not None else {}),
-            "n_keyframes": len(self.keyframes),
-            **self._last_view,
         }
 
     def all_gaussians(self) -> Gaussians:
@@ -423,10 +388,6 @@ class HashLoDMap(MapRepresentation, Stateful):
     def _decode_as_made(self, idx: torch.Tensor) -> Gaussians:
         rows = self.keyframes.rows(self.keyframe_ids[idx])
         return self.decode(idx, self.keyframes.centres[rows], self.params["appearance"][rows])
-
-    def save(self, path: str) -> None:
-        """A 3DGS PLY of ``all_gaussians()`` (read it back with ``load_ply``)."""
-        save_ply(path, self.all_gaussians())
 
     def keep_files_in(self, folder: Path) -> None:
         self._pages.use_folder(folder)
