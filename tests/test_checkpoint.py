@@ -28,8 +28,8 @@ from giga.keyframe_store import KeyframeStore
 from giga.loop.dbow import DBoWLoopDetector
 from giga.loop.gt_proximity import GroundTruthProximity
 from giga.map.gaussians import GaussianMap
-from giga.map.hash_lod import HashLoDMap
-from giga.map.spatial_hash import VoxelHashTable
+from giga.map.hash_lod.map import HashLoDMap
+from giga.map.hash_lod.spatial_hash import VoxelHashTable
 from giga.pipeline import Components, Pipeline
 from giga.renderer.renderers import CpuRenderer
 from giga.tracker.dfvo.tracker import DFVOTracker

@@ -13,7 +13,7 @@ from giga.depth.ground_truth import GroundTruthDepth
 from giga.eval.views import evaluate_views
 from giga.keyframe_store import KeyframeStore
 from giga.loop.dbow import DBoWLoopDetector
-from giga.map.hash_lod import HashLoDMap
+from giga.map.hash_lod.map import HashLoDMap
 from giga.pipeline import Components, Pipeline
 from giga.renderer.renderers import CpuRenderer
 from giga.testing.contracts import keyframes_from

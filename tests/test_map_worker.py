@@ -13,7 +13,7 @@ import torch
 from giga.callbacks.base import Callback
 from giga.data.synthetic import SyntheticStreet
 from giga.depth.ground_truth import GroundTruthDepth
-from giga.map.hash_lod import HashLoDMap
+from giga.map.hash_lod.map import HashLoDMap
 from giga.pipeline import Components, Pipeline
 from giga.renderer.renderers import CpuRenderer
 from giga.tracker.dfvo.tracker import DFVOTracker

@@ -33,7 +33,7 @@ def test_targets_that_cannot_be_inspected_are_left_to_their_component():
 
 
 def map_node(**values):
-    return OmegaConf.create({"_target_": "giga.map.hash_lod.HashLoDMap", **values})
+    return OmegaConf.create({"_target_": "giga.map.hash_lod.map.HashLoDMap", **values})
 
 
 def test_a_group_of_settings_is_checked_key_by_key():
@@ -48,7 +48,7 @@ def test_a_group_of_settings_is_checked_key_by_key():
 
 
 def test_a_group_becomes_its_dataclass_with_its_defaults_for_what_is_not_given():
-    from giga.map.lod import LevelsOfDetail
+    from giga.map.hash_lod.lod import LevelsOfDetail
 
     lod = settings(LevelsOfDetail, OmegaConf.create({"levels": 2, "voxel_sizes": [0.2, 1.0]}), "map.lod")
     assert lod == LevelsOfDetail(voxel_sizes=(0.2, 1.0), levels=2) and lod.band_slack == LevelsOfDetail().band_slack
@@ -60,7 +60,7 @@ def test_a_group_becomes_its_dataclass_with_its_defaults_for_what_is_not_given()
 
 
 def test_a_groups_own_check_names_the_group():
-    from giga.map.pages import Paging
+    from giga.map.hash_lod.pages import Paging
 
     with pytest.raises(ConfigError, match="map.pages: resident_anchors must be >= 1"):
         settings(Paging, {"resident_anchors": 0}, "map.pages")

@@ -1,5 +1,5 @@
 # GigaSLAM's hierarchical hash LoD map, the paper's exactly: sparse voxel anchors per level, decoded by shared MLPs; map.lod.levels=1 keeps only the finest level and no bands (Scaffold-GS-like).
-_target_: giga.map.hash_lod.HashLoDMap
+_target_: giga.map.hash_lod.map.HashLoDMap
 lod:
   voxel_sizes: [0.1, 0.25, 1.0, 5.0, 25.0] # metres per level, fine to coarse
   bands: [20.0, 40.0, 80.0, 160.0]         # camera-distance switches between levels, metres

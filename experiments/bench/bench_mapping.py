@@ -20,7 +20,7 @@ import numpy as np
 import torch
 from _common import best_of, report
 
-from giga.map.hash_lod import HashLoDMap
+from giga.map.hash_lod.map import HashLoDMap
 from giga.renderer.renderers import CpuRenderer
 from giga.testing.contracts import keyframes_from, synthetic_frames
 

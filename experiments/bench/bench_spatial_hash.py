@@ -13,7 +13,7 @@ import argparse
 import numpy as np
 from _common import best_of, report
 
-from giga.map.spatial_hash import VoxelHashTable
+from giga.map.hash_lod.spatial_hash import VoxelHashTable
 
 BATCH = 100_000
 

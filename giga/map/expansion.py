@@ -29,24 +29,6 @@ from giga.map.views import render_intrinsics, resize_depth
 from giga.types import Intrinsics, Keyframe
 
 
-@dataclass(frozen=True)
-class Insertion:
-    """Where a keyframe adds to the map (``map.insertion``)."""
-
-    pixel_subsample: int = 26  # new anchors from 1 in this many valid depth pixels
-    # giga's, not the paper's: a new anchor's Gaussians start on the pixels around the one that made it, about
-    # as wide as their gap (false: zero offsets and the voxel size as every scale, the reference's)
-    patch_offsets: bool = False
-    coverage_alpha: float = 0.0  # > 0: only where the map renders thinner than this (0: every new voxel, the paper)
-    fill_landmarks: bool = True  # depth=none: draw from a depth map interpolated between the tracker's landmarks
-    sky_distance: float = 1000.0  # metres: invalid pixels of a dense depth map (the synthetic sky) this far; 0: off
-
-    def __post_init__(self) -> None:
-        if self.pixel_subsample < 1 or not 0 <= self.coverage_alpha <= 1 or self.sky_distance < 0:
-            raise ValueError(f"pixel_subsample >= 1, 0 <= coverage_alpha <= 1 and sky_distance >= 0 are required, "
-                             f"got {self.pixel_subsample}, {self.coverage_alpha}, {self.sky_distance}")
-
-
 class BadDepthWarning(UserWarning):
     """A keyframe's depth or landmarks could not be used; the map did not grow from it."""
 
@@ -154,11 +136,3 @@ def keyframe_points(kf: Keyframe, render_width: int, subsample: int, seed: int,
             return _dense_points(kf, filled, K, subsample, seed)
     gap = spacing(cam[:, 2], K, K.width * K.height / len(cam))
     return Points(transform_points(kf.pose, cam), pixels, cam[:, 2], K, gap, None)
-
-
-def level_of_points(distance: np.ndarray, bands: np.ndarray, slack: float) -> list[np.ndarray]:
-    """Per level, [N] bool: the points a level takes, its band [r_{l-1}, r_l) widened by ``slack``
-    (a fraction) on both sides so neighbouring levels overlap at the switch distance."""
-    lo = np.concatenate([[0.0], bands]) * (1.0 - slack)
-    hi = np.concatenate([bands, [np.inf]]) * (1.0 + slack)
-    return [(distance >= a) & (distance < b) for a, b in zip(lo, hi, strict=True)]

@@ -22,7 +22,7 @@ from giga.errors import ConfigError
 from giga.map.base import SplatMap
 from giga.map.expansion import keyframe_points
 from giga.map.fitting import Decoded
-from giga.map.lod import frustum_visible
+from giga.map.frustum import frustum_visible
 from giga.map.losses import LossWeights
 from giga.map.ply import load_ply
 from giga.map.views import View

@@ -19,7 +19,7 @@ from giga.loop.dbow import DBoWLoopDetector
 from giga.loop.features import OrbSettings, extract_orb
 from giga.loop.pictures import write_loop_pictures
 from giga.loop.structure import on_depth_edge
-from giga.map.hash_lod import HashLoDMap
+from giga.map.hash_lod.map import HashLoDMap
 from giga.pipeline import Components, Pipeline
 from giga.testing.contracts import keyframes_from
 from giga.testing.poses import pose_error

@@ -10,7 +10,7 @@ import torch
 from giga.checkpoint import load_checkpoint, save_checkpoint
 from giga.errors import ConfigError
 from giga.geometry import make_pose, so3_exp
-from giga.map.hash_lod import HashLoDMap
+from giga.map.hash_lod.map import HashLoDMap
 from giga.testing.contracts import keyframes_from, synthetic_frames
 from giga.types import Camera, PoseUpdates
 

@@ -14,8 +14,8 @@ from giga.errors import ConfigError
 from giga.geometry import make_pose, so3_exp
 from giga.interfaces import Renderer
 from giga.map.expansion import BadDepthWarning
-from giga.map.hash_lod import HashLoDMap, load_ply
-from giga.map.lod import lod_mask
+from giga.map.hash_lod.lod import lod_mask
+from giga.map.hash_lod.map import HashLoDMap, load_ply
 from giga.testing.contracts import MapContract, keyframes_from, synthetic_frames
 from giga.types import Camera, DepthPrediction, Intrinsics, PoseUpdates, RenderOutput, TrackResult
 

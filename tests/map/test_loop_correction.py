@@ -14,7 +14,7 @@ import numpy as np
 from test_hash_lod import available_renderer, one_torch_thread, photometric, with_additions  # noqa: F401 (autouse)
 
 from giga.geometry import make_pose, so3_exp
-from giga.map.hash_lod import HashLoDMap
+from giga.map.hash_lod.map import HashLoDMap
 from giga.testing.contracts import keyframes_from
 from giga.types import PoseUpdates
 

@@ -17,8 +17,8 @@ from test_hash_lod import (  # noqa: F401 (one_torch_thread: autouse)
 
 from giga.map.expansion import keyframe_points
 from giga.map.fitting import torch_threads
-from giga.map.hash_lod import HashLoDMap
-from giga.map.patches import patch_grid, pixel_patches
+from giga.map.hash_lod.map import HashLoDMap
+from giga.map.hash_lod.patches import patch_grid, pixel_patches
 from giga.renderer.inputs import ALPHA_MIN
 from giga.testing.contracts import keyframes_from
 from giga.types import Camera, DepthPrediction, Gaussians, Intrinsics

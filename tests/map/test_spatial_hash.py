@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from giga.map.spatial_hash import VoxelHashTable, pack, spatial_hash, unpack
+from giga.map.hash_lod.spatial_hash import VoxelHashTable, pack, spatial_hash, unpack
 
 
 def test_pack_round_trip_and_range():

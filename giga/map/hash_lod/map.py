@@ -4,12 +4,12 @@ Each level l has a voxel size eps_l and a camera-distance band; a keyframe adds 
 only from its points inside that band (5 % slack), one per voxel not yet in the level's hash table.
 An anchor holds a feature, 6 log-scales (3 for its offsets, 3 bounding its Gaussians' scales), k
 offsets, its level and the keyframe that created it; shared MLPs (``AnchorDecoder``) decode it into
-k Gaussians for a view. A view decodes only the anchors its LoD mask selects (``giga.map.lod``),
+k Gaussians for a view. A view decodes only the anchors its LoD mask selects (``giga.map.hash_lod.lod``),
 and renders only the Gaussians whose opacity reaches the rasterisers' 1/255 (weaker ones change no
 pixel and get no gradient, so dropping them is exact; Scaffold-GS drops opacity <= 0). A new
 anchor starts as the reference's: zero offsets and feature, the voxel size as its scales. With
 ``insertion.patch_offsets`` (giga's) its k Gaussians start on the k pixels around the pixel that
-made it (``giga.map.patches``; in their colours with ``decoder.base_color``), each about as wide
+made it (``giga.map.hash_lod.patches``; in their colours with ``decoder.base_color``), each about as wide
 as the gap between those pixels; the offset scale is then the spacing of the drawn points (the voxel
 size where that is larger), as Scaffold-GS sizes anchors by their neighbours' distance. With
 ``insertion.coverage_alpha`` > 0 a keyframe adds points only where the
@@ -30,7 +30,7 @@ learnt from different views, exactly what a correct loop brings together; the re
 
 With ``pages.resident_anchors`` (not the paper's: it keeps every anchor in memory) a long drive's map
 stays that size in memory: beyond it, the anchors farther than ``pages.distance`` from every camera
-at work go to disk (``giga.map.pages``), and come back, with the loop corrections made
+at work go to disk (``giga.map.hash_lod.pages``), and come back, with the loop corrections made
 meanwhile, once a camera is within half that distance of them. Pages move only where no step is
 in flight (before an insert, an optimisation, each refinement view, a render for a camera); an
 optimisation follows its newest keyframe, and leaves out the window's older keyframes whose part
@@ -52,15 +52,17 @@ from giga.device import resolve_device
 from giga.errors import ComponentUnavailable, ConfigError
 from giga.interfaces import Renderer
 from giga.map.base import SplatMap
-from giga.map.decoders import AnchorDecoder, DecoderSettings
-from giga.map.expansion import Insertion, Points, keyframe_points, level_of_points
+from giga.map.expansion import Points, keyframe_points
 from giga.map.fitting import Decoded
-from giga.map.lod import LevelsOfDetail, frustum_visible, lod_mask
+from giga.map.frustum import frustum_visible
+from giga.map.hash_lod.decoders import AnchorDecoder, DecoderSettings
+from giga.map.hash_lod.insertion import Insertion, level_of_points
+from giga.map.hash_lod.lod import LevelsOfDetail, lod_mask
+from giga.map.hash_lod.pages import AnchorPages, Paging
+from giga.map.hash_lod.patches import pixel_patches
+from giga.map.hash_lod.spatial_hash import VoxelHashTable
 from giga.map.losses import LossWeights
-from giga.map.pages import AnchorPages, Paging
-from giga.map.patches import pixel_patches
 from giga.map.ply import load_ply
-from giga.map.spatial_hash import VoxelHashTable
 from giga.map.views import View
 from giga.renderer.inputs import ALPHA_MIN
 from giga.settings import settings

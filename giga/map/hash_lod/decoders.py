@@ -7,7 +7,7 @@ Opacity: tanh, Gaussians with opacity <= 0 are dropped. Covariance: 7 per Gaussi
 anchor scale[3:] * sigmoid, quaternion normalised. Centre = anchor + offset * anchor scale[:3].
 Colour: sigmoid(MLP), as in the paper. With ``base_color`` (giga's, not the paper's) a base colour
 logit per Gaussian is added inside the sigmoid: started at the colours of the pixels the Gaussians
-start on (``giga.map.patches``), with the MLP's output started near zero, a new anchor draws
+start on (``giga.map.hash_lod.patches``), with the MLP's output started near zero, a new anchor draws
 its pixels at once instead of a grey that thousands of steps must correct, and the MLP learns
 view- and appearance-dependent changes on top.
 """
