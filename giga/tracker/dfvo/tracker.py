@@ -71,6 +71,7 @@ from giga.tracker.dfvo.two_view import (
 )
 from giga.tracker.dfvo.window import WindowSettings
 from giga.tracker.features.base import FeatureBackend, Features, to_gray
+from giga.tracker.outcome import Lost
 from giga.types import DepthPrediction, Frame, TrackingContext, TrackResult
 
 #: Accepted speeds remembered for the jump check: the recent ones, and a longer history for a floor.
@@ -103,13 +104,6 @@ class _Motion:
     n_inliers: int
     scale: float | None  # length given to the unit E translation
     structure: tuple[np.ndarray, np.ndarray, np.ndarray] | None  # (points, weights, track ids); None: keep the ref
-
-
-@dataclass(frozen=True)
-class _Lost:
-    """No motion for a pair of views, and why (the frame's ``reason``)."""
-
-    reason: str
 
 
 class DFVOTracker(Tracker, Stateful):
@@ -203,7 +197,7 @@ class DFVOTracker(Tracker, Stateful):
 
         self._since_ref += 1
         motion = self._estimate(self._ref, view, diag)
-        if isinstance(motion, _Lost):
+        if isinstance(motion, Lost):
             return self._lost_result(previous, view, diag, motion.reason, start)
         odom = self._odom_ref @ motion.ref_T_cur
         if not is_finite_pose(odom):
@@ -321,14 +315,14 @@ class DFVOTracker(Tracker, Stateful):
                      np.zeros(n), np.full(n, -1, np.int64))
 
     # -- one pair ----------------------------------------------------------------------------
-    def _estimate(self, ref: _View, cur: _View, diag: dict) -> _Motion | _Lost:
+    def _estimate(self, ref: _View, cur: _View, diag: dict) -> _Motion | Lost:
         """The motion ref -> cur, or why there is none."""
         matches = self.features.match(ref.features, cur.features)  # [M, 2]
         if cur.depth is not None and self.max_match_depth_m > 0 and len(matches):
             matches = matches[depth_at(cur.depth, cur.keypoints[matches[:, 1]]) < self.max_match_depth_m]
         diag["n_matches"] = len(matches)
         if len(matches) < self.min_matches:
-            return _Lost("too few matches")
+            return Lost("too few matches")
         K = cur.K
         p_ref, p_cur = ref.keypoints[matches[:, 0]], cur.keypoints[matches[:, 1]]
         if self._refine is None:  # decided once per sequence, so that tracks stay consistent
@@ -343,7 +337,7 @@ class DFVOTracker(Tracker, Stateful):
         adaptive = sigma == "always" or (sigma == "monocular" and monocular)
         tv = estimate_two_view(p_ref, p_cur, K, adaptive_sigma=adaptive, **self.two_view.arguments())
         if tv is None:
-            return self._fallback(ref, cur, matches, None, diag) or _Lost("no motion model fits the matches")
+            return self._fallback(ref, cur, matches, None, diag) or Lost("no motion model fits the matches")
         diag.update(gric_e=tv.gric_e, gric_h=tv.gric_h, n_model_inliers=int(tv.inliers.sum()))
         support = tv.inliers if tv.inliers.sum() >= self.min_inliers else np.ones(len(matches), bool)
         parallax = float(np.median(rotation_free_flow(p_ref[support], p_cur[support], K, tv.R)))
@@ -385,7 +379,7 @@ class DFVOTracker(Tracker, Stateful):
         return float(np.linalg.norm(ref_T_cur[:3, 3])) / max(self._since_ref, 1)
 
     def _parallax_motion(self, ref: _View, cur: _View, matches, tv: TwoView, parallax: float,
-                         diag: dict) -> _Motion | _Lost:
+                         diag: dict) -> _Motion | Lost:
         """Enough parallax: E with its scale, else PnP, else H's rotation; the jump check on each."""
         K = cur.K
         p_ref, p_cur = ref.keypoints[matches[:, 0]], cur.keypoints[matches[:, 1]]
@@ -408,7 +402,7 @@ class DFVOTracker(Tracker, Stateful):
                 diag["reason"] = f"scale jump ({per_frame:.3g} per frame against {limits[0]:.3g}-{limits[1]:.3g})"
         fallback = self._fallback(ref, cur, matches, tv, diag, predict=not e_valid)
         if fallback is not None or not e_valid:
-            return fallback or _Lost("no motion model fits the matches")
+            return fallback or Lost("no motion model fits the matches")
         diag["scale_from"] = "speed"  # direction measured, length not: the recent speed
         return self._e_motion(ref, cur, matches, inl, tv, X_unit, angles, self._speed_now() * self._since_ref, "E")
 

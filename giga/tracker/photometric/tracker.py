@@ -31,11 +31,12 @@ from giga.interfaces import Tracker
 from giga.map.views import render_intrinsics
 from giga.renderer.renderers import expected_depth
 from giga.settings import settings
+from giga.tracker.outcome import Lost
 from giga.tracker.photometric.keyframes import OverlapGate
 from giga.tracker.photometric.landmarks import LandmarkSeeding, seed_landmarks
 from giga.tracker.photometric.loss import Target, covered, make_target, tracking_loss
 from giga.tracker.photometric.pose_update import in_camera_frame, moved, updated_pose
-from giga.types import Camera, DepthPrediction, Frame, Intrinsics, TrackingContext, TrackResult
+from giga.types import Camera, DepthPrediction, Frame, Intrinsics, RenderOutput, TrackingContext, TrackResult
 
 FIRST_POSES = ("identity", "gt")
 
@@ -106,14 +107,15 @@ class PhotometricTracker(Tracker, Stateful):
             return self._lost(prediction, "the map is empty", start)
         found = self._optimise(in_camera_frame(g, prediction), prediction, make_target(frame, depth, K,
                                                                                         self.min_gradient), K, context)
-        if isinstance(found, str):
-            return self._lost(prediction, found, start)
+        if isinstance(found, Lost):
+            return self._lost(prediction, found.reason, start)
         pose, out, diag = found
         self._velocity = inverse(previous) @ pose
         return self._result(frame, depth, context, pose, out, K, {"model": "photometric", **diag}, start)
 
     # -- the optimisation --------------------------------------------------------------------
-    def _optimise(self, g_cam, prediction: np.ndarray, target: Target, K: Intrinsics, context: TrackingContext):
+    def _optimise(self, g_cam, prediction: np.ndarray, target: Target, K: Intrinsics,
+                  context: TrackingContext) -> tuple[np.ndarray, RenderOutput, dict] | Lost:
         """(pose, render at that pose, diagnostics), or why the frame cannot be tracked."""
         camera = Camera(np.eye(4), K)  # the Gaussians are in the predicted camera's frame
         phi = torch.zeros(3, dtype=torch.float64, requires_grad=True)
@@ -131,7 +133,7 @@ class PhotometricTracker(Tracker, Stateful):
             if initial is None:
                 coverage = float(covered(out, self.min_alpha).float().mean())
                 if coverage < self.min_coverage:
-                    return f"the map covers {coverage:.0%} of the view (min_coverage {self.min_coverage:.0%})"
+                    return Lost(f"the map covers {coverage:.0%} of the view (min_coverage {self.min_coverage:.0%})")
             loss = tracking_loss(out, target, exposure, self.min_alpha, self.depth_weight)
             value = float(loss.detach())
             if not np.isfinite(value):
@@ -147,10 +149,10 @@ class PhotometricTracker(Tracker, Stateful):
             loss.backward()
             optimiser.step()
         if best[1] is None:
-            return "the tracking loss is not finite"
+            return Lost("the tracking loss is not finite")
         pose = updated_pose(prediction, *best[1])
         if not is_finite_pose(pose):
-            return "the optimised pose is not finite"
+            return Lost("the optimised pose is not finite")
         return pose, best[2], {"iterations": steps - 1, "loss_initial": initial, "loss": best[0]}
 
     # -- results -----------------------------------------------------------------------------
