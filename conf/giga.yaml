@@ -22,6 +22,8 @@ mapping:
                      # a thread does not pay); false: in the caller (reproducible with any tracker)
   max_behind: 2      # keyframes queued for the map before tracking waits for it
 
+callbacks: {}      # more callbacks beside logger and viewer, by name (giga/callbacks/configured.py):
+                   # +callbacks.NAME._target_=package.module.Class; callbacks.NAME=null turns one off
 resume: null       # a run folder: continue that run from its checkpoint (`giga resume=outputs/...`)
 
 checkpoint:

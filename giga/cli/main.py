@@ -91,6 +91,7 @@ def run(cfg: DictConfig) -> dict:
     from hydra.types import RunMode
 
     from giga.build import build_components, check_config, check_requirements, instantiate
+    from giga.callbacks.configured import check_callbacks, configured_callbacks
     from giga.callbacks.journal import JournalCallback
     from giga.callbacks.keyframe_images import KeyframeImageCallback
     from giga.callbacks.progress import ProgressCallback
@@ -105,6 +106,7 @@ def run(cfg: DictConfig) -> dict:
     choices = dict(hydra_cfg.runtime.choices)
     check_config(cfg)
     max_lost_fraction(cfg)  # a bad value fails now, not after the run
+    check_callbacks(cfg)
     dataset = instantiate(cfg.data, "data")
     keyframes = _keyframe_store(cfg, dataset, run_dir)
     plan = _checkpoint_plan(cfg, run_dir)
@@ -123,14 +125,8 @@ def run(cfg: DictConfig) -> dict:
                      ResourceCallback(run_dir, cfg.output.get("resources_every", 100))]
         if cfg.output.keyframe_images:
             callbacks.append(KeyframeImageCallback(run_dir))
-        if cfg.get("logger"):
-            given = {"dir": str(run_dir), "run_config": _plain_config(cfg)}
-            if hydra_cfg.mode == RunMode.MULTIRUN and not cfg.logger.get("group"):
-                given["group"] = Path(hydra_cfg.sweep.dir).name  # a sweep's jobs are one group
-            # _recursive_=False: the run's config is handed over as data, its _target_ nodes not built
-            callbacks.append(instantiate(cfg.logger, "logger", _recursive_=False, _convert_="all", **given))
-        if cfg.get("viewer"):
-            callbacks.append(instantiate(cfg.viewer, "viewer", dir=str(run_dir)))
+        sweep = Path(hydra_cfg.sweep.dir).name if hydra_cfg.mode == RunMode.MULTIRUN else None  # its jobs: one group
+        callbacks += configured_callbacks(cfg, run_dir, _plain_config(cfg), sweep)
         pipeline = Pipeline(components, callbacks, cfg.mapping.window_recent, cfg.mapping.window_random, cfg.seed,
                             heldout_every=cfg.eval.heldout_every, checkpoint=plan,
                             map_asynchronous=map_asynchronous, map_max_behind=cfg.mapping.max_behind)
