@@ -7,6 +7,7 @@ leaves the previous file whole rather than half of the new one.
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -26,3 +27,9 @@ def replacing(path: str | Path) -> Iterator[Path]:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def write_json(path: str | Path, values: dict) -> None:
+    """``values`` as indented JSON at ``path``, replaced whole or not at all."""
+    with replacing(path) as tmp:
+        tmp.write_text(json.dumps(values, indent=2) + "\n")

@@ -50,7 +50,7 @@ def check_config(cfg: DictConfig) -> None:
         raise ConfigError(f"config cannot be resolved: {exc}") from exc
     for group in (*GROUPS, "data"):
         node = cfg.get(group)
-        if group != "data" and _is_none(node):
+        if group != "data" and is_none(node):
             continue
         if node is None or "_target_" not in node:
             raise ConfigError(f"config group {group!r} has no _target_: choose an option, e.g. {group}=none")
@@ -62,11 +62,11 @@ def check_config(cfg: DictConfig) -> None:
     from giga.eval.metrics_file import unknown_figure
 
     objective = cfg.get("eval", {}).get("objective")
-    if objective and unknown_figure(str(objective)):
-        raise ConfigError(f"eval.objective: {unknown_figure(str(objective))}")
+    if objective and (problem := unknown_figure(str(objective))):
+        raise ConfigError(f"eval.objective: {problem}")
 
 
-def _is_none(node) -> bool:
+def is_none(node) -> bool:
     return node is None or (isinstance(node, DictConfig) and len(node) == 0)
 
 
@@ -120,7 +120,7 @@ def _build_group(group, node, requested, recompose, have) -> tuple[Any, Fallback
     """The component of one group, walking the fallback chain when one is unavailable."""
     choice, tried, reasons = requested, {requested}, []
     while True:
-        if _is_none(node):
+        if is_none(node):
             component = None
             break
         try:
@@ -161,7 +161,7 @@ def _unmet(node, have: dict[str, bool]) -> str | None:
     """What the dataset lacks for the class an option names."""
     from hydra.utils import get_class
 
-    return None if _is_none(node) else _missing(get_class(node._target_), have)
+    return None if is_none(node) else _missing(get_class(node._target_), have)
 
 
 def check_requirements(dataset, components: Components, choices: dict[str, str]) -> None:

@@ -17,6 +17,7 @@ from typing import Any
 
 from omegaconf import DictConfig
 
+from giga.build import instantiate, is_none
 from giga.callbacks.base import Callback
 from giga.errors import ConfigError
 
@@ -36,8 +37,6 @@ def check_callbacks(cfg: DictConfig) -> None:
 
 def configured_callbacks(cfg: DictConfig, run_dir: Path, run_config: dict, group: str | None) -> list[Callback]:
     """The logger, the viewer and every ``callbacks`` entry, built in that order."""
-    from giga.build import instantiate
-
     given = {"dir": str(run_dir), "run_config": run_config, "group": group}
     out = []
     for key, node in _nodes(cfg):
@@ -50,7 +49,7 @@ def configured_callbacks(cfg: DictConfig, run_dir: Path, run_config: dict, group
 def _nodes(cfg: DictConfig) -> list[tuple[str, Any]]:
     nodes = [("logger", cfg.get("logger")), ("viewer", cfg.get("viewer"))]
     nodes += [(f"callbacks.{name}", node) for name, node in (cfg.get("callbacks") or {}).items()]
-    return [(key, node) for key, node in nodes if node is not None and not (isinstance(node, DictConfig) and not node)]
+    return [(key, node) for key, node in nodes if not is_none(node)]
 
 
 def _callback_class(key: str, node: DictConfig) -> type:

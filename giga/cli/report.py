@@ -42,8 +42,8 @@ def run(args) -> dict:
 
     figures = tuple(f for f in args.figures.split(",") if f)
     for figure in figures:
-        if unknown_figure(figure):
-            raise DatasetError(f"--figures: {unknown_figure(figure)}")
+        if problem := unknown_figure(figure):
+            raise DatasetError(f"--figures: {problem}")
     folders = [Path(f) for f in args.folders]
     for folder in folders:
         if not folder.is_dir():

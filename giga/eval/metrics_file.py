@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from giga.atomic import replacing
+from giga.atomic import write_json
 from giga.errors import DatasetError
 
 log = logging.getLogger("giga")
@@ -158,8 +158,7 @@ def write_metrics(path: str | Path, metrics: dict) -> dict:
     found = problems(metrics)
     if found:
         log.error("%s: %s (not in giga.eval.metrics_file.KEYS: a bug to report)", path, "; ".join(found))
-    with replacing(path) as tmp:
-        tmp.write_text(json.dumps(metrics, indent=2) + "\n")
+    write_json(path, metrics)
     return metrics
 
 

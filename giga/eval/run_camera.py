@@ -14,8 +14,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+from giga.atomic import write_json
 from giga.errors import DatasetError
-from giga.eval.run_folder import write_json
 from giga.types import Intrinsics
 
 INTRINSICS = "intrinsics.json"

@@ -230,13 +230,6 @@ def read_run(run_dir: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | 
     return stamps, est, gt, mask
 
 
-def write_json(path: str | Path, values: dict[str, Any]) -> None:
-    """Write ``values`` as JSON through a temporary file and ``os.replace``, so that a run killed
-    mid-write leaves the previous file whole rather than half of the new one."""
-    with replacing(path) as tmp:
-        tmp.write_text(json.dumps(values, indent=2) + "\n")
-
-
 def _status(run_dir: Path) -> str | None:
     try:
         return json.loads((run_dir / METRICS).read_text()).get("status")

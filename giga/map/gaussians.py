@@ -5,8 +5,8 @@ at render size, as the hash map samples), coloured from the image, isotropic wit
 the sample spacing at that depth (0.5 z sqrt(subsample) / f), opacity 0.5. There is no
 deduplication, no pruning and no densification: the map grows with every keyframe, which is what
 the ablation measures against the voxel map. Losses, the guarded optimiser and the PLY export are
-the hash map's (``giga.map.base``). A loop correction moves each Gaussian by its keyframe's correction; explicit
-Gaussians can follow the rotation and scale exactly.
+those of both maps (``giga.map.base``). A loop correction moves each Gaussian by its keyframe's
+correction; explicit Gaussians can follow the rotation and scale exactly.
 """
 
 from __future__ import annotations
