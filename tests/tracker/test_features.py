@@ -1,7 +1,9 @@
-"""Feature backends on real KITTI 06 frames with their real weights, and the weight resolver.
+"""Every registered feature backend on real KITTI 06 frames with its real weights, and the weight resolver.
 
-Each backend is built once, offline, against an empty torch hub cache (so the weights come from the
-installed packages and nothing is downloaded or copied), and each frame is extracted once.
+The backends are the options of the ``tracker/features`` group (a new YAML file there is tested
+here with nothing else to edit). Each is built once, offline, against an empty torch hub cache (so
+the weights come from the installed packages and nothing is downloaded or copied), and each frame
+is extracted once.
 """
 
 from __future__ import annotations
@@ -21,15 +23,21 @@ from omegaconf import OmegaConf
 from giga.data.kitti import KittiOdometry
 from giga.errors import ComponentUnavailable, ConfigError
 from giga.geometry import relative, rotation_angle_deg
+from giga.plugins.catalog import list_options
 from giga.tracker.features.base import FeatureBackend
+from giga.tracker.features.lightglue import LightGlueBackend
 from giga.tracker.features.opencv import SIFTFeatures
 from giga.weights import WeightFile, resolve_weights
 
 CONF = Path(__file__).resolve().parents[2] / "conf" / "tracker" / "features"
-# backend -> (config, descriptor width)
-BACKENDS = {"sift": ("sift", 128), "orb": ("orb", 32), "xfeat": ("xfeat", 64), "disk": ("disk_lightglue", 128)}
+BACKENDS = [o.name for o in list_options() if o.group == "tracker/features" and o.distribution == "giga-slam"]
 PAIRS = (0, 8, 16, 24, 32, 40)  # frames i, i + 3 checked against ground truth
 MAX_ROTATION_ERROR_DEG = 0.5
+
+
+def test_the_registry_lists_the_shipped_backends():
+    assert {"sift", "orb", "xfeat", "disk_lightglue"} <= set(BACKENDS)
+    assert set(BACKENDS) == {p.stem for p in CONF.glob("*.yaml")}
 
 
 def build(config: str) -> FeatureBackend:
@@ -49,13 +57,13 @@ def empty_hub(tmp_path_factory) -> Path:
     return tmp_path_factory.mktemp("hub")
 
 
-@pytest.fixture(scope="module", params=list(BACKENDS))
+@pytest.fixture(scope="module", params=BACKENDS)
 def backend(request, empty_hub):
     """(name, backend, cache of extracted frames) built from its config, offline, with an empty hub cache."""
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("GIGA_OFFLINE", "1")
         mp.setattr(torch.hub, "get_dir", lambda: str(empty_hub))
-        built = build(BACKENDS[request.param][0])
+        built = build(request.param)
     assert not any(empty_hub.rglob("*")), "building a backend must not write into the hub cache"
     return request.param, built, {}
 
@@ -76,8 +84,9 @@ def test_extract_real_frame(backend, kitti):
     assert f.image_size == (1226, 370)
     assert (f.keypoints >= -0.5).all() and (f.keypoints <= np.array([1225.5, 369.5])).all()
     assert f.scores is not None and f.scores.shape == (n,)
-    assert tuple(f.descriptors.shape) == (n, BACKENDS[name][1])
-    if name in ("disk", "xfeat"):
+    width = features(backend, kitti, 3).descriptors.shape[1]
+    assert tuple(f.descriptors.shape) == (n, width) and width >= 32, f"{name}: one descriptor width per backend"
+    if isinstance(be, LightGlueBackend):  # LightGlue matches on the device, where the descriptors stay
         assert isinstance(f.descriptors, torch.Tensor) and f.descriptors.device.type == "cpu"
 
 
@@ -118,7 +127,7 @@ def test_resize_max_reports_original_pixels(kitti):
     assert np.median(np.linalg.norm(a.keypoints[m[:, 0]] - b.keypoints[m[:, 1]], axis=1)) < 0.5
 
 
-@pytest.mark.parametrize("config", [c for c, _ in BACKENDS.values()])
+@pytest.mark.parametrize("config", BACKENDS)
 def test_config_names_every_argument(config):
     node = OmegaConf.to_container(OmegaConf.load(CONF / f"{config}.yaml"))  # unresolved
     module, _, cls = node.pop("_target_").rpartition(".")
