@@ -1,6 +1,6 @@
 # DF-VO-style tracking (GigaSLAM): essential matrix vs homography by GRIC, scale from the depth
 # model (or, with depth=none, from the tracker's own triangulated structure), PnP fallback, and
-# keyframes by median optical flow. Pick the features with tracker/features=disk_lightglue|xfeat|sift|orb.
+# keyframes by median optical flow. Pick the features with tracker/features=NAME (giga-plugins lists them).
 defaults:
   - features: disk_lightglue
   - _self_

@@ -6,7 +6,7 @@ every step extracts the previous frame again, as the reference implementation do
 what extracting each frame once buys. ``tracker_ms_outside_features`` is the geometry's share.
 Images are decoded before timing.
 
-    python experiments/bench/bench_frontend.py [--frames 30] [--backends orb sift xfeat disk_lightglue]
+    python experiments/bench/bench_frontend.py [--frames 30] [--backends orb sift xfeat disk_lightglue aliked_lightglue]
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from giga.types import TrackingContext
 
 ROOT = Path(__file__).resolve().parents[2]
 #: DISK + LightGlue take seconds per frame on a small CPU: fewer frames keep the run in minutes.
-SLOW = {"disk_lightglue": 8, "xfeat": 15}
+SLOW = {"disk_lightglue": 8, "aliked_lightglue": 8, "xfeat": 15}
 
 
 class ReExtracting(FeatureBackend):
@@ -92,7 +92,7 @@ def run(backend: FeatureBackend, frames) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=30)
-    parser.add_argument("--backends", nargs="+", default=["orb", "sift", "xfeat", "disk_lightglue"])
+    parser.add_argument("--backends", nargs="+", default=["orb", "sift", "xfeat", "disk_lightglue", "aliked_lightglue"])
     parser.add_argument("--device", default="cpu")
     args = parser.parse_args()
     data = Path(os.environ.get("GIGA_TEST_DATA", ROOT.parent / "shared" / "data")) / "kitti_odometry"
