@@ -55,7 +55,8 @@ class WandbLogger(Callback):
         n = len(result.frames)
         if n % self.log_every and not record.is_keyframe:
             return
-        row = {"frames": n, "keyframes": len(result.keyframes), "loops": len(result.loops)}
+        row = {"frames": n, "keyframes": len(result.keyframes), "loops": len(result.loops),
+               "keyframe": int(record.is_keyframe), "tracking_lost": int(record.tracking_lost)}
         row.update({k: v for k, v in record.diagnostics.items() if isinstance(v, (int, float))})
         if record.is_keyframe and result.map_stats:  # the map's step for this keyframe
             row.update({f"map/{k}": v for k, v in result.map_stats[-1].items() if isinstance(v, (int, float))})

@@ -178,7 +178,7 @@ def test_landmarks_are_metric_points_in_the_current_camera_with_depth():
     truth = frame.gt_depth[uv[inside, 1], uv[inside, 0]]
     ok = truth > 0
     assert np.median(result.landmarks[inside][ok, 2] / truth[ok]) == pytest.approx(1.0, abs=0.03)
-    for key in ("n_keypoints", "n_matches", "n_inliers", "model", "scale", "flow_px", "keyframe"):
+    for key in ("n_keypoints", "n_matches", "n_inliers", "model", "parallax_px", "flow_px", "ms"):
         assert key in result.diagnostics
 
 
@@ -213,7 +213,7 @@ def test_fault_injection_on_real_kitti_frames(kitti_frames):
     for i, kind in enumerate(kinds):
         r = results[i]
         if kind in ("black", "noise"):
-            assert r.tracking_lost and r.diagnostics["model"] == "lost" and r.diagnostics["tracking_lost"]
+            assert r.tracking_lost and r.diagnostics["model"] == "lost" and r.diagnostics["predicted"]
             assert not r.is_keyframe
             assert not results[i + 1].tracking_lost, f"no recovery after the {kind} frame"
         elif i > 0:

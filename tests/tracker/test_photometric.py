@@ -132,5 +132,5 @@ def test_pipeline_tracks_ten_frames_with_bounded_error(single_thread, frames):
     # measured: ATE 8.7 cm, RPE 9 cm / 0.5 deg per one-metre step
     assert metrics["ate_rmse_m"] < 0.2, metrics
     assert 1 < len(result.keyframes) < len(frames)
-    reasons = {r.diagnostics["keyframe_reason"] for r in result.frames}
+    reasons = {r.diagnostics.get("keyframe_reason") for r in result.frames}
     assert "first" in reasons and reasons - {"first", None}

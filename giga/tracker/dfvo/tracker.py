@@ -25,10 +25,7 @@ monocular scale is then carried by points seen from many viewpoints, not re-esti
 The window refines the focal length as well (``window.focal_sigma``), and every later view uses
 the refined one: a calibration a percent off makes each turn add scale.
 
-Diagnostics per frame: n_keypoints, n_matches, n_inliers, model ("init" | "E" | "H" | "PnP" |
-"stationary" | "low_parallax" | "initialising" | "predicted" | "lost"), parallax_px, scale, flow_px, keyframe,
-tracking_lost, predicted, gric_e / gric_h, reason (lost or rejected), window_* (adjustment),
-focal_scale (the window's focal length over the calibration's), ms.
+The figures of each frame (frames.jsonl's tracker columns) are ``DFVODiagnostics``.
 
 Monocular scale (``depth=None``): the first pair with ``min_parallax_px`` of parallax sets the unit
 (its translation has length ``parallax / min_parallax_px``, and so do the frames before it). Each
@@ -55,6 +52,7 @@ from giga.checkpoint import Stateful
 from giga.geometry import inverse, is_finite_pose, make_pose, project_to_se3, se3_exp, se3_log, transform_points
 from giga.interfaces import Tracker
 from giga.settings import settings
+from giga.tracker.dfvo.diagnostics import DFVODiagnostics
 from giga.tracker.dfvo.flow_gate import KeyframeSettings
 from giga.tracker.dfvo.pnp import PnPSettings, backproject, solve_pnp
 from giga.tracker.dfvo.refine import refine_matches
@@ -185,7 +183,7 @@ class DFVOTracker(Tracker, Stateful):
             self._reset()
         previous = np.eye(4) if context.previous_pose is None else np.asarray(context.previous_pose, np.float64)
         view = self._observe(frame, depth)
-        diag = {"n_keypoints": len(view.keypoints), "n_matches": 0, "n_inliers": 0, "scale": None, "flow_px": None}
+        diag = DFVODiagnostics(n_keypoints=len(view.keypoints))
 
         if self._ref is None:
             if len(view.keypoints) < self.min_matches:
@@ -193,7 +191,8 @@ class DFVOTracker(Tracker, Stateful):
             self._start(view, np.eye(4))
             self._scaled = depth is not None
             self.gate.reset(view.gray, view.keypoints, view.features.scores)
-            return self._result(previous, np.eye(4), True, view.points, {**diag, "model": "init"}, start)
+            diag.model = "init"
+            return self._result(previous, np.eye(4), True, view.points, diag, start)
 
         self._since_ref += 1
         motion = self._estimate(self._ref, view, diag)
@@ -221,16 +220,15 @@ class DFVOTracker(Tracker, Stateful):
             # made the street with exact depth worse, docs/benchmarks.md). Window keyframes are spaced
             # by parallax, not by the keyframe gate's flow: in a turn the gate fires at every frame,
             # and a window of frames a few centimetres apart cannot hold the scale.
-            self._window_parallax += diag.get("parallax_px") or 0.0
+            self._window_parallax += diag.parallax_px or 0.0
             if self._window_parallax >= self.window_parallax_px:
                 self._window_parallax = 0.0
                 odom = self._adjust(view, odom, diag)
                 landmarks = view.points
         self._remember_speed(odom, motion.model)
-        if motion.model == "predicted":
-            diag["predicted"] = True
-        diag.update(model=motion.model, n_inliers=motion.n_inliers, scale=motion.scale,
-                    flow_px=flow if np.isfinite(flow) else None)
+        diag.predicted = motion.model == "predicted"
+        diag.model, diag.n_inliers, diag.scale = motion.model, motion.n_inliers, motion.scale
+        diag.flow_px = flow if np.isfinite(flow) else None
         return self._result(previous, odom, is_keyframe, landmarks, diag, start)
 
     def _start(self, view: _View, odom: np.ndarray) -> None:
@@ -244,21 +242,21 @@ class DFVOTracker(Tracker, Stateful):
         self._next_track += n
         return ids
 
-    def _adjust(self, view: _View, odom: np.ndarray, diag: dict) -> np.ndarray:
+    def _adjust(self, view: _View, odom: np.ndarray, diag: DFVODiagnostics) -> np.ndarray:
         """Bundle-adjust the window with this new keyframe; its refined odometry pose."""
         update = self.window.add(odom, view.keypoints, view.track_ids, view.points, view.calibration, self._focal)
         if update is None:
             return odom
         if not update.accepted:
-            diag["window_rejected"] = True
+            diag.window_rejected = True
             return odom
         view.points = update.points
         view.weights = np.where(np.isfinite(view.points[:, 0]), view.weights, 0.0)
         self._odom_ref = update.odom_T_cam
         if self.window.focal_sigma > 0:
-            self._focal = diag["focal_scale"] = update.focal
-        diag.update(window_points=update.n_points, window_outliers=update.n_outliers,
-                    window_error_px=update.error_px, window_shift=update.shift)
+            self._focal = diag.focal_scale = update.focal
+        diag.window_points, diag.window_outliers = update.n_points, update.n_outliers
+        diag.window_error_px, diag.window_shift = update.error_px, update.shift
         return update.odom_T_cam
 
     def _remember_speed(self, odom: np.ndarray, model: str) -> None:
@@ -276,14 +274,15 @@ class DFVOTracker(Tracker, Stateful):
         recent, typical = self._speed_now(), float(np.median(self._speeds))
         return recent / self.max_speed_ratio, self.max_speed_ratio * max(recent, 0.25 * typical)
 
-    def _lost_result(self, previous: np.ndarray, view: _View, diag: dict, reason: str, start: float) -> TrackResult:
+    def _lost_result(self, previous: np.ndarray, view: _View, diag: DFVODiagnostics, reason: str,
+                     start: float) -> TrackResult:
         """Constant-velocity prediction; the reference stays unless the loss has lasted too long."""
         odom = self._odom_prev @ self._velocity
         self._lost += 1
         if self._ref is not None and self._lost >= self.max_lost_frames and len(view.keypoints) >= self.min_matches:
             self._start(view, odom)  # re-initialise here (the last speed sets the monocular unit)
             self._scaled = view.depth is not None
-        diag.update(model="lost", reason=reason, predicted=True)
+        diag.model, diag.reason, diag.predicted = "lost", reason, True
         return self._result(previous, odom, False, None, diag, start, lost=True)
 
     def _result(self, previous, odom, is_keyframe, points, diag, start, lost=False) -> TrackResult:
@@ -293,9 +292,9 @@ class DFVOTracker(Tracker, Stateful):
         pose = project_to_se3(previous @ inverse(self._odom_prev) @ odom)
         self._odom_prev = odom
         landmarks = None if points is None else points[np.isfinite(points[:, 0])].astype(np.float32)
-        diag.update(keyframe=bool(is_keyframe), tracking_lost=lost, ms=1000.0 * (time.perf_counter() - start))
+        diag.ms = 1000.0 * (time.perf_counter() - start)
         return TrackResult(pose=np.asarray(pose, np.float64), is_keyframe=is_keyframe, tracking_lost=lost,
-                           landmarks=landmarks, diagnostics=diag)
+                           landmarks=landmarks, diagnostics=diag.as_row())
 
     # -- one view ----------------------------------------------------------------------------
     def _observe(self, frame: Frame, depth: DepthPrediction | None) -> _View:
@@ -315,12 +314,12 @@ class DFVOTracker(Tracker, Stateful):
                      np.zeros(n), np.full(n, -1, np.int64))
 
     # -- one pair ----------------------------------------------------------------------------
-    def _estimate(self, ref: _View, cur: _View, diag: dict) -> _Motion | Lost:
+    def _estimate(self, ref: _View, cur: _View, diag: DFVODiagnostics) -> _Motion | Lost:
         """The motion ref -> cur, or why there is none."""
         matches = self.features.match(ref.features, cur.features)  # [M, 2]
         if cur.depth is not None and self.max_match_depth_m > 0 and len(matches):
             matches = matches[depth_at(cur.depth, cur.keypoints[matches[:, 1]]) < self.max_match_depth_m]
-        diag["n_matches"] = len(matches)
+        diag.n_matches = len(matches)
         if len(matches) < self.min_matches:
             return Lost("too few matches")
         K = cur.K
@@ -328,7 +327,7 @@ class DFVOTracker(Tracker, Stateful):
         if self._refine is None:  # decided once per sequence, so that tracks stay consistent
             noise = match_noise_px(p_ref, p_cur, K)
             self._refine = bool(noise > self.refine_noise_px) if np.isfinite(noise) else None
-            diag["match_noise_px"] = noise if np.isfinite(noise) else None
+            diag.match_noise_px = noise if np.isfinite(noise) else None
         if self._refine:
             p_cur = cur.keypoints[matches[:, 1]] = refine_matches(ref.gray, cur.gray, p_ref, p_cur)
 
@@ -338,10 +337,10 @@ class DFVOTracker(Tracker, Stateful):
         tv = estimate_two_view(p_ref, p_cur, K, adaptive_sigma=adaptive, **self.two_view.arguments())
         if tv is None:
             return self._fallback(ref, cur, matches, None, diag) or Lost("no motion model fits the matches")
-        diag.update(gric_e=tv.gric_e, gric_h=tv.gric_h, n_model_inliers=int(tv.inliers.sum()))
+        diag.gric_e, diag.gric_h, diag.n_model_inliers = tv.gric_e, tv.gric_h, int(tv.inliers.sum())
         support = tv.inliers if tv.inliers.sum() >= self.min_inliers else np.ones(len(matches), bool)
         parallax = float(np.median(rotation_free_flow(p_ref[support], p_cur[support], K, tv.R)))
-        diag["parallax_px"] = parallax
+        diag.parallax_px = parallax
         if parallax < self.stationary_px:
             return _Motion(make_pose(tv.R, np.zeros(3)), "stationary", int(support.sum()), None, None)
         if parallax < self.min_parallax_px:
@@ -379,7 +378,7 @@ class DFVOTracker(Tracker, Stateful):
         return float(np.linalg.norm(ref_T_cur[:3, 3])) / max(self._since_ref, 1)
 
     def _parallax_motion(self, ref: _View, cur: _View, matches, tv: TwoView, parallax: float,
-                         diag: dict) -> _Motion | Lost:
+                         diag: DFVODiagnostics) -> _Motion | Lost:
         """Enough parallax: E with its scale, else PnP, else H's rotation; the jump check on each."""
         K = cur.K
         p_ref, p_cur = ref.keypoints[matches[:, 0]], cur.keypoints[matches[:, 1]]
@@ -399,11 +398,11 @@ class DFVOTracker(Tracker, Stateful):
                 per_frame = scale / max(self._since_ref, 1)
                 if limits is None or limits[0] <= per_frame <= limits[1] or self._confirmed(ref, matches, p_cur, scale):
                     return self._e_motion(ref, cur, matches, inl, tv, X_unit, angles, scale, "E")
-                diag["reason"] = f"scale jump ({per_frame:.3g} per frame against {limits[0]:.3g}-{limits[1]:.3g})"
+                diag.reason = f"scale jump ({per_frame:.3g} per frame against {limits[0]:.3g}-{limits[1]:.3g})"
         fallback = self._fallback(ref, cur, matches, tv, diag, predict=not e_valid)
         if fallback is not None or not e_valid:
             return fallback or Lost("no motion model fits the matches")
-        diag["scale_from"] = "speed"  # direction measured, length not: the recent speed
+        diag.scale_from = "speed"  # direction measured, length not: the recent speed
         return self._e_motion(ref, cur, matches, inl, tv, X_unit, angles, self._speed_now() * self._since_ref, "E")
 
     def _confirmed(self, ref: _View, matches: np.ndarray, p_cur: np.ndarray, scale: float) -> bool:
@@ -415,7 +414,7 @@ class DFVOTracker(Tracker, Stateful):
         length = float(np.linalg.norm(pnp[0][:3, 3]))
         return abs(np.log(max(length, 1e-12) / scale)) < np.log1p(CONFIRM_TOLERANCE)
 
-    def _fallback(self, ref: _View, cur: _View, matches, tv: TwoView | None, diag: dict,
+    def _fallback(self, ref: _View, cur: _View, matches, tv: TwoView | None, diag: DFVODiagnostics,
                   predict: bool = True) -> _Motion | None:
         """PnP on the reference's known points; else (``predict``) H's rotation or a constant-velocity prediction."""
         K = cur.K

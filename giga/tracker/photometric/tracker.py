@@ -12,8 +12,7 @@ No map to track against (the first frame, an empty map, no renderer): the first 
 configured ``first_pose``, later ones the prediction, flagged ``tracking_lost``. Too little of the
 view covered by the map, or a non-finite loss, also returns the prediction, flagged.
 
-Diagnostics: model ("init" | "photometric" | "lost"), iterations, loss_initial, loss, overlap
-(covered fraction after tracking), median_depth, keyframe_reason, reason (lost), ms.
+The figures of each frame (frames.jsonl's tracker columns) are ``PhotometricDiagnostics``.
 """
 
 from __future__ import annotations
@@ -32,6 +31,7 @@ from giga.map.views import render_intrinsics
 from giga.renderer.renderers import expected_depth
 from giga.settings import settings
 from giga.tracker.outcome import Lost
+from giga.tracker.photometric.diagnostics import PhotometricDiagnostics
 from giga.tracker.photometric.keyframes import OverlapGate
 from giga.tracker.photometric.landmarks import LandmarkSeeding, seed_landmarks
 from giga.tracker.photometric.loss import Target, covered, make_target, tracking_loss
@@ -97,7 +97,8 @@ class PhotometricTracker(Tracker, Stateful):
         if context.previous_pose is None:  # a new sequence
             self._velocity = np.eye(4)
             pose = frame.gt_pose if self.first_pose == "gt" and frame.gt_pose is not None else np.eye(4)
-            return self._result(frame, depth, context, np.asarray(pose, np.float64), None, K, {"model": "init"}, start)
+            return self._result(frame, depth, context, np.asarray(pose, np.float64), None, K,
+                                PhotometricDiagnostics(model="init"), start)
         previous = np.asarray(context.previous_pose, np.float64)
         prediction = previous @ self._velocity
         if context.gaussians is None or context.rasterize is None:
@@ -111,11 +112,11 @@ class PhotometricTracker(Tracker, Stateful):
             return self._lost(prediction, found.reason, start)
         pose, out, diag = found
         self._velocity = inverse(previous) @ pose
-        return self._result(frame, depth, context, pose, out, K, {"model": "photometric", **diag}, start)
+        return self._result(frame, depth, context, pose, out, K, diag, start)
 
     # -- the optimisation --------------------------------------------------------------------
     def _optimise(self, g_cam, prediction: np.ndarray, target: Target, K: Intrinsics,
-                  context: TrackingContext) -> tuple[np.ndarray, RenderOutput, dict] | Lost:
+                  context: TrackingContext) -> tuple[np.ndarray, RenderOutput, PhotometricDiagnostics] | Lost:
         """(pose, render at that pose, diagnostics), or why the frame cannot be tracked."""
         camera = Camera(np.eye(4), K)  # the Gaussians are in the predicted camera's frame
         phi = torch.zeros(3, dtype=torch.float64, requires_grad=True)
@@ -153,10 +154,11 @@ class PhotometricTracker(Tracker, Stateful):
         pose = updated_pose(prediction, *best[1])
         if not is_finite_pose(pose):
             return Lost("the optimised pose is not finite")
-        return pose, best[2], {"iterations": steps - 1, "loss_initial": initial, "loss": best[0]}
+        return pose, best[2], PhotometricDiagnostics("photometric", iterations=steps - 1, loss_initial=initial,
+                                                     loss=best[0])
 
     # -- results -----------------------------------------------------------------------------
-    def _result(self, frame, depth, context, pose, out, K, diag, start) -> TrackResult:
+    def _result(self, frame, depth, context, pose, out, K, diag: PhotometricDiagnostics, start) -> TrackResult:
         overlap, median = 0.0, float("nan")
         if out is not None:
             with torch.no_grad():
@@ -170,11 +172,10 @@ class PhotometricTracker(Tracker, Stateful):
         landmarks = None
         if reason is not None and depth is None:  # the map's only source of new points
             landmarks = seed_landmarks(out, K, self.landmarks, self.min_alpha, self.rng)
-        diag.update(overlap=overlap, median_depth=median if np.isfinite(median) else None, keyframe=reason is not None,
-                    keyframe_reason=reason, tracking_lost=False, ms=1000.0 * (time.perf_counter() - start))
-        return TrackResult(pose=pose, is_keyframe=reason is not None, landmarks=landmarks, diagnostics=diag)
+        diag.overlap, diag.median_depth = overlap, median if np.isfinite(median) else None
+        diag.keyframe_reason, diag.ms = reason, 1000.0 * (time.perf_counter() - start)
+        return TrackResult(pose=pose, is_keyframe=reason is not None, landmarks=landmarks, diagnostics=diag.as_row())
 
     def _lost(self, prediction: np.ndarray, reason: str, start: float) -> TrackResult:
-        diag = {"model": "lost", "reason": reason, "keyframe": False, "keyframe_reason": None, "tracking_lost": True,
-                "ms": 1000.0 * (time.perf_counter() - start)}
-        return TrackResult(pose=prediction, is_keyframe=False, tracking_lost=True, diagnostics=diag)
+        diag = PhotometricDiagnostics("lost", reason, predicted=True, ms=1000.0 * (time.perf_counter() - start))
+        return TrackResult(pose=prediction, is_keyframe=False, tracking_lost=True, diagnostics=diag.as_row())
