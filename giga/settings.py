@@ -70,7 +70,8 @@ def _check_values(node: DictConfig, hints: dict[str, Any], key: str) -> None:
         elif hint is not None and not isinstance(value, ListConfig):
             allowed = _scalar_types(hint)
             if allowed and not _fits(value, allowed):
-                raise ConfigError(f"{key}.{name} must be {_describe(allowed)}, got {value!r}")
+                spelling = _spelling(value, allowed)
+                raise ConfigError(f"{key}.{name} must be {_describe(allowed)}, got {value!r}{spelling}")
 
 
 def _check_group(node: DictConfig, group: type, key: str) -> None:
@@ -120,6 +121,13 @@ def _fits(value: Any, allowed: tuple[type, ...]) -> bool:
     if isinstance(value, int):
         return int in allowed or float in allowed
     return any(isinstance(value, t) for t in allowed if t is not type(None))
+
+
+def _spelling(value: Any, allowed: tuple[type, ...]) -> str:
+    """YAML writes infinity .inf, which Hydra's command line reads as a string: say how it is written there."""
+    if float in allowed and isinstance(value, str) and value.lower().lstrip("+-") in (".inf", ".nan"):
+        return f" (on the command line write {value.replace('.', '')}: Hydra reads {value} there as a string)"
+    return ""
 
 
 def _describe(allowed: tuple[type, ...]) -> str:

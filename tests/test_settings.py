@@ -22,6 +22,8 @@ def test_values_of_the_right_kind_pass():
     ({"min_translation_m": "far"}, "tracker.min_translation_m must be a number, got 'far'"),
     ({"max_interval": 2.5}, "tracker.max_interval must be an integer, got 2.5"),
     ({"max_interval": True}, "tracker.max_interval must be an integer, got True"),
+    # YAML's spelling of infinity typed on the command line, where Hydra reads it as a string
+    ({"min_translation_m": "-.inf"}, r"must be a number, got '-\.inf' \(on the command line write -inf: Hydra"),
 ])
 def test_a_value_of_the_wrong_kind_is_named(values, message):
     with pytest.raises(ConfigError, match=message):
