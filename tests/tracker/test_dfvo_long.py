@@ -121,7 +121,7 @@ def test_the_window_refuses_an_adjustment_that_contradicts_the_motion_and_stays_
         points = transform_points(truth[c], X[pt[seen]])
         return odom_T_cam, px[seen], pt[seen].astype(np.int64), points, K_KITTI
 
-    window = KeyframeWindow(size=4, fixed=2, iterations=10, focal_sigma=0)
+    window = KeyframeWindow(WindowSettings(size=4, fixed=2, iterations=10, focal_sigma=0))
     assert window.add(*keyframe(0, inverse(truth[0]))) is None and window.add(*keyframe(1, inverse(truth[1]))) is None
     wrong = make_pose(np.eye(3), [0.0, 0, 5.0])  # the tracker says 4 m from the last keyframe, the images 1 m
     refused = window.add(*keyframe(2, wrong))

@@ -48,8 +48,8 @@ class WindowSettings:
             raise ValueError("window.focal_sigma must be >= 0 (0: the calibration's focal length is trusted)")
 
     def window(self) -> KeyframeWindow:
-        return KeyframeWindow(self.size, self.fixed, self.iterations, self.huber_px, self.max_error_px,
-                              focal_sigma=self.focal_sigma)
+        return KeyframeWindow(self)
+
 
 @dataclass
 class WindowKeyframe:
@@ -75,13 +75,10 @@ class KeyframeWindow(Stateful):
 
     STATE = ("_keyframes", "_ids", "_positions")
 
-    def __init__(self, size: int = 8, fixed: int = 2, iterations: int = 5, huber_px: float = 1.5,
-                 max_error_px: float = 3.0, min_observations: int = 2, focal_sigma: float = 0.1):
-        if size and (fixed < 2 or size <= fixed):
-            raise ValueError("window.fixed must be >= 2 (position, rotation and scale) and below window.size")
-        self.size, self.fixed, self.iterations = size, fixed, iterations
-        self.huber_px, self.max_error_px, self.min_observations = huber_px, max_error_px, min_observations
-        self.focal_sigma = focal_sigma
+    def __init__(self, settings: WindowSettings = WindowSettings(), min_observations: int = 2):
+        self.size, self.fixed, self.iterations = settings.size, settings.fixed, settings.iterations
+        self.huber_px, self.max_error_px = settings.huber_px, settings.max_error_px
+        self.focal_sigma, self.min_observations = settings.focal_sigma, min_observations
         self.reset()
 
     @property
