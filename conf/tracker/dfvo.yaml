@@ -46,7 +46,7 @@ keyframes:                   # a keyframe when any criterion that is on is met
   min_rotation_deg: 0.0      # it turned this much (0: off)
   max_interval: 0            # every this many frames (0: off)
 window:                      # depth=none: bundle adjustment over recent keyframes and their tracks
-  size: 8                    # keyframes in the window (0: off)
+  size: 12                   # keyframes in the window (0: off)
   fixed: 2                   # the oldest ones are held fixed: they keep the gauge and the scale
   iterations: 5              # Levenberg-Marquardt iterations per keyframe
   huber_px: 1.5              # robust (Huber) reprojection loss beyond this

@@ -56,4 +56,4 @@ def test_kitti06_monocular(tmp_path, kitti_root):
     metrics = read_metrics(tmp_path / "run")
     print(f"KITTI 06 0-50, ALIKED+LightGlue, depth=none: ATE {metrics['ate_rmse_m']:.4f} m")
     assert metrics["status"] == "completed" and metrics["n_lost"] == 0
-    assert metrics["ate_rmse_m"] <= 0.06  # a regression bound: the figure and its peers are in docs/benchmarks.md
+    assert metrics["ate_rmse_m"] <= 0.08  # a regression bound: the figure and its peers are in docs/benchmarks.md

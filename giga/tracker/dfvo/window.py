@@ -29,7 +29,7 @@ MAX_SHIFT = 0.5
 class WindowSettings:
     """Bundle adjustment of recent keyframes, with depth=none (``tracker.window``)."""
 
-    size: int = 8  # keyframes and their tracks adjusted together (0: off)
+    size: int = 12  # keyframes and their tracks adjusted together (0: off)
     fixed: int = 2  # the oldest ones are held fixed: they keep the gauge and the scale
     iterations: int = 5  # Levenberg-Marquardt iterations per keyframe
     huber_px: float = 1.5  # robust (Huber) reprojection loss beyond this
