@@ -18,6 +18,7 @@ from giga.errors import ConfigError
 from giga.frame_cache import cache_key, file_digest
 from giga.tracker.features.base import FeatureBackend, Features, empty_matches
 from giga.tracker.features.cache import FeatureCache
+from giga.tracker.features.resize import downscale, to_original
 
 _OLD_LAYER = re.compile(r"^(self_attn|cross_attn)\.(\d+)\.")  # cvg/LightGlue's names -> kornia's
 
@@ -80,14 +81,25 @@ class LightGlueBackend(FeatureBackend):
     """``match`` for backends whose descriptors are device tensors: LightGlue's own mutual filter.
 
     LightGlue keeps a pair when it is the best of its row and of its column of the assignment and
-    scores above ``filter_threshold``; no ratio test is added on top. Subclasses set ``device`` and
-    ``matcher`` (mixed precision is LightGlue's own ``mp``), implement ``_extract``, and may keep their
-    features in an on-disk cache (``use_cache``).
+    scores above ``filter_threshold``; no ratio test is added on top. Subclasses set ``device``,
+    ``resize_max`` and ``mixed_precision``, build their ``matcher`` with ``use_matcher`` (mixed
+    precision is LightGlue's own ``mp``), implement ``_detect``, and may keep their features in an
+    on-disk cache (``use_cache``). The image is downscaled to ``resize_max``, the network runs under
+    the backend's precision, and keypoints are reported in the original pixels.
     """
 
     device: torch.device
+    resize_max: int | None
+    mixed_precision: bool
     matcher: torch.nn.Module
     _cache: FeatureCache | None = None
+
+    def use_matcher(self, preset: str, weights: Path, width_confidence: float | str, pruning: float, **conf) -> None:
+        """LightGlue for ``preset`` from ``weights``; ``width_confidence`` "auto" prunes at ``pruning``
+        except where pruning costs (``point_pruning``)."""
+        self.matcher = load_lightglue(
+            preset, weights, self.device, mp=self.mixed_precision,
+            width_confidence=point_pruning(width_confidence, pruning, self.device, self.mixed_precision), **conf)
 
     def use_cache(self, folder: str | None, network: str, weights: Path, **settings) -> None:
         """Keep extracted features under ``folder`` (None: no cache), keyed by the network, its weights'
@@ -104,6 +116,14 @@ class LightGlueBackend(FeatureBackend):
         return self._cache.get_or_compute(key, lambda: self._extract(image))
 
     def _extract(self, image: np.ndarray) -> Features:
+        small, scale = downscale(image, self.resize_max)
+        with torch.inference_mode(), autocast(self.device, self.mixed_precision):
+            keypoints, descriptors, scores = self._detect(image_tensor(small, self.device))
+        return Features(to_original(keypoints.float().cpu().numpy(), scale), descriptors.float(),
+                        (image.shape[1], image.shape[0]), scores.float().cpu().numpy())
+
+    def _detect(self, image: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Keypoints [N, 2] (pixels of ``image``), descriptors [N, D] and scores [N] of a [1, 3, H, W] image."""
         raise NotImplementedError
 
     def match(self, a: Features, b: Features) -> np.ndarray:
