@@ -19,7 +19,6 @@ from omegaconf import DictConfig, OmegaConf
 from giga.errors import ComponentUnavailable, ConfigError
 from giga.interfaces import INTERFACES
 from giga.pipeline import Components
-from giga.settings import check_setting_types
 
 log = logging.getLogger("giga")
 
@@ -56,12 +55,12 @@ def check_config(cfg: DictConfig) -> None:
             raise ConfigError(f"config group {group!r} has no _target_: choose an option, e.g. {group}=none")
     from giga.eval.trajectory import ALIGNMENTS
 
-    alignment = cfg.get("eval", {}).get("alignment")
+    alignment = cfg.eval.alignment
     if alignment not in ALIGNMENTS:  # checked now: the evaluation comes after the whole run
         raise ConfigError(f"eval.alignment must be one of {', '.join(ALIGNMENTS)}, got {alignment!r}")
     from giga.eval.metrics_file import unknown_figure
 
-    objective = cfg.get("eval", {}).get("objective")
+    objective = cfg.eval.objective
     if objective and (problem := unknown_figure(str(objective))):
         raise ConfigError(f"eval.objective: {problem}")
 
@@ -77,7 +76,6 @@ def instantiate(node: DictConfig, key: str, **kwargs):
 
     from giga.errors import GigaError
 
-    check_setting_types(node, key)
     try:
         return hydra_instantiate(node, **kwargs)
     except InstantiationException as exc:

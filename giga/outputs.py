@@ -25,10 +25,11 @@ from giga.eval.trajectory import empty_metrics
 from giga.eval.views import evaluate_views, no_image_metrics
 from giga.geometry import project_to_se3
 from giga.resources import peak_rss_mb
+from giga.run_settings import EvalSettings
 
 log = logging.getLogger("giga")
 
-MAX_LOST_FRACTION = 0.5  # default eval.max_lost_fraction: more lost frames than this, and a run is degraded
+MAX_LOST_FRACTION = EvalSettings.max_lost_fraction
 
 
 def write_run(run_dir: Path, result, dataset, components, fallbacks, cfg) -> dict:
@@ -119,9 +120,9 @@ def run_status(result, counts: dict[str, int], max_lost: float = MAX_LOST_FRACTI
 
 
 def max_lost_fraction(cfg) -> float:
-    """``eval.max_lost_fraction`` (default 0.5), checked to lie in [0, 1]."""
-    value = cfg.eval.get("max_lost_fraction", MAX_LOST_FRACTION)
-    if not isinstance(value, int | float) or isinstance(value, bool) or not 0.0 <= value <= 1.0:
+    """``eval.max_lost_fraction``, checked to lie in [0, 1]."""
+    value = cfg.eval.max_lost_fraction
+    if not 0.0 <= value <= 1.0:
         raise ConfigError(f"eval.max_lost_fraction={value!r} must be a fraction in [0, 1] "
                           f"(the share of lost frames above which a run is degraded; default {MAX_LOST_FRACTION})")
     return float(value)

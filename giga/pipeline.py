@@ -41,6 +41,7 @@ from giga.geometry import inverse, is_finite_pose, pose_problem, project_to_se3,
 from giga.interfaces import INTERFACES, Backend, DepthModel, LoopDetector, MapRepresentation, Renderer, Tracker
 from giga.keyframe_store import KeyframeStore, OnDemand
 from giga.map_worker import Corrections, KeyframeWork, Mapped, MapWorker
+from giga.run_settings import MappingSettings
 from giga.types import Camera, Frame, Gaussians, Keyframe, LoopCandidate, PoseUpdates, TrackingContext, TrackResult
 
 log = logging.getLogger(__name__)
@@ -157,13 +158,13 @@ class Pipeline:
         self,
         components: Components,
         callbacks: Sequence[Callback] = (),
-        window_recent: int = 4,
-        window_random: int = 2,
+        window_recent: int = MappingSettings.window_recent,
+        window_random: int = MappingSettings.window_random,
         seed: int = 0,
         heldout_every: int = 0,
         checkpoint: CheckpointPlan | None = None,
         map_asynchronous: bool = False,
-        map_max_behind: int = 2,
+        map_max_behind: int = MappingSettings.max_behind,
     ):
         if window_recent < 1 or window_random < 0:
             raise ValueError("mapping.window_recent must be >= 1 and mapping.window_random >= 0")

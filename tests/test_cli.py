@@ -117,7 +117,8 @@ def test_a_sweep_an_experiment_runs_as_a_multirun_is_left_to_hydra():
         (["eval.alignment=sim4"], "eval.alignment must be one of sim3, se3, none, got 'sim4'"),
         (["map.iterations=abc"], "map.iterations must be an integer, got 'abc'"),
         (["tracker/features=sift", "tracker.features.max_keypoints=many"], "tracker.features.max_keypoints must be"),
-        (["loop.asynchronous=3"], "loop.asynchronous must be true or false, got 3"),
+        (["loop.asynchronous=sometimes"], "loop.asynchronous must be true or false, got 'sometimes'"),
+        (["eval.heldout_every=often"], "eval.heldout_every must be an integer, got 'often'"),
     ],
 )
 def test_config_errors_are_one_clear_line(tmp_path, args, needle):
@@ -210,4 +211,6 @@ def test_help_says_what_giga_is_how_to_choose_components_and_gives_examples(tmp_
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith("giga: large-scale monocular SLAM")
     assert "tracker: dfvo, gt, " in proc.stdout and "== Examples ==" in proc.stdout
+    assert "tracker/features: aliked_lightglue, " in proc.stdout
+    assert "schema/" not in proc.stdout  # what the options start from, not options to choose
     assert "_target_" not in proc.stdout  # not the config dump: giga --cfg job shows that

@@ -1,52 +1,48 @@
-"""A setting is checked against its parameter or group field before anything is built; a group becomes its dataclass."""
+"""A setting is checked against its component's schema while the config composes (one sentence
+naming the key, before anything is built); a group becomes its dataclass."""
 
 from __future__ import annotations
 
 import pytest
 from omegaconf import OmegaConf
 
+from giga.cli.overrides import override_problem
 from giga.errors import ConfigError
-from giga.settings import check_setting_types, settings
+from giga.settings import settings
 
 
-def node(**values):
-    return OmegaConf.create({"_target_": "giga.tracker.ground_truth.GroundTruthTracker", **values})
+def test_values_of_the_right_kind_compose():
+    # an integer is a number; inf is how the command line writes infinity
+    assert override_problem(["tracker=dfvo", "tracker.max_speed_ratio=inf", "tracker.stationary_px=0",
+                             "map.lod.levels=2", "map.pages.resident_anchors=null"]) is None
 
 
-def test_values_of_the_right_kind_pass():
-    # min_translation_m: float (an integer is a number), max_interval: int, a key the class lacks: left to Hydra
-    check_setting_types(node(min_translation_m=3, max_interval=0, not_a_parameter="x"), "tracker")
-
-
-@pytest.mark.parametrize("values, message", [
-    ({"min_translation_m": "far"}, "tracker.min_translation_m must be a number, got 'far'"),
-    ({"max_interval": 2.5}, "tracker.max_interval must be an integer, got 2.5"),
-    ({"max_interval": True}, "tracker.max_interval must be an integer, got True"),
+@pytest.mark.parametrize("override, message", [
+    ("tracker.min_matches=far", "tracker.min_matches must be an integer, got 'far'"),
+    ("tracker.window.size=2.5", "tracker.window.size must be an integer, got 2.5"),
+    ("tracker.min_matches=true", "tracker.min_matches must be an integer, got True"),
+    ("map.loss.depth=much", "map.loss.depth must be a number, got 'much'"),
+    ("map.pages.resident_anchors=1.5", "map.pages.resident_anchors must be an integer, got 1.5"),
     # YAML's spelling of infinity typed on the command line, where Hydra reads it as a string
-    ({"min_translation_m": "-.inf"}, r"must be a number, got '-\.inf' \(on the command line write -inf: Hydra"),
+    ("tracker.max_speed_ratio=-.inf", r"must be a number, got '-\.inf' \(on the command line write -inf: Hydra"),
+    ("map.lod.levelz=2", r"map\.lod\.levelz: map\.lod has no setting levelz \(did you mean map\.lod\.levels\?\); "
+                         r"its settings are voxel_sizes, bands, levels"),
 ])
-def test_a_value_of_the_wrong_kind_is_named(values, message):
-    with pytest.raises(ConfigError, match=message):
-        check_setting_types(node(**values), "tracker")
+def test_a_value_of_the_wrong_kind_or_a_key_no_setting_has_is_named(override, message):
+    import re
+
+    problem = override_problem(["tracker=dfvo", override])
+    assert problem is not None and re.search(message, problem), problem
 
 
-def test_targets_that_cannot_be_inspected_are_left_to_their_component():
-    check_setting_types(OmegaConf.create({"_target_": "no.such.Class", "x": "y"}), "tracker")
+def test_a_wrong_value_inside_a_group_given_whole_is_named():
+    from hydra.errors import ConfigCompositionException
 
+    from giga.cli.overrides import _wrong_value, compose
 
-def map_node(**values):
-    return OmegaConf.create({"_target_": "giga.map.hash_lod.map.HashLoDMap", **values})
-
-
-def test_a_group_of_settings_is_checked_key_by_key():
-    check_setting_types(map_node(lod={"levels": 2, "voxel_sizes": [0.1, 1.0]}, loss={"l1": 1}), "map")
-    with pytest.raises(ConfigError, match=r"map\.lod\.levelz: map\.lod has no setting levelz \(did you mean "
-                                          r"map\.lod\.levels\?\); its settings are voxel_sizes, bands, levels"):
-        check_setting_types(map_node(lod={"levelz": 2}), "map")
-    with pytest.raises(ConfigError, match="map.loss.depth must be a number, got 'much'"):
-        check_setting_types(map_node(loss={"depth": "much"}), "map")
-    with pytest.raises(ConfigError, match="map.pages.resident_anchors must be an integer or null, got 1.5"):
-        check_setting_types(map_node(pages={"resident_anchors": 1.5}), "map")
+    with pytest.raises(ConfigCompositionException) as caught:
+        compose(["+tracker.scale={min_row: high}"])
+    assert _wrong_value(caught.value) == "tracker.scale.min_row must be a number, got 'high'"
 
 
 def test_a_group_becomes_its_dataclass_with_its_defaults_for_what_is_not_given():

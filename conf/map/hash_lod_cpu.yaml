@@ -1,14 +1,15 @@
 # The hash LoD map on a CPU budget, what map=hash_lod (the default) falls back to without CUDA (the
 # no-argument run): the paper's map with fewer steps per keyframe, and giga's additions that make a
 # few steps go far: a new anchor drawn at once on the pixels that made it (patch offsets and base
-# colours), and a keyframe adding points only where the map does not already draw (about 1/3 of the
-# Gaussians per view). Each addition alone and together: +experiment=ablation_decoder; figures in
-# docs/benchmarks.md ("Map"; threads: "Runtime at scale").
+# colours), and a keyframe adding points only where the map does not already draw. Each addition
+# alone and together: +experiment=ablation_decoder; figures in docs/benchmarks.md ("Map"; threads:
+# "Runtime at scale").
 defaults:
   - hash_lod
   - _self_
 
-iterations: 2          # steps per keyframe over the window (paper: 100; 3 costs a third more mapping time)
+iterations: 2          # steps per keyframe over the window (paper: 100; 2 against 3: docs/benchmarks.md,
+                       # "CPU rasteriser at the CPU's vector width")
 insertion:
   coverage_alpha: 0.5  # add points only where the map renders alpha < 0.5 (or too far behind them)
   patch_offsets: true  # a new anchor's Gaussians on the pixels around it, each about as wide as their gap

@@ -1,3 +1,6 @@
 # gsplat's CUDA rasteriser (pip install 'giga-slam[cuda]'); falls back to renderer=cpu without CUDA.
+defaults:
+  - /schema/renderer/gsplat@_here_
+  - _self_
+
 _target_: giga.renderer.renderers.GsplatRenderer
-device: auto  # auto, cuda or cuda:N; the Gaussians are moved there to render

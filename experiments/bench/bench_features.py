@@ -22,13 +22,14 @@ from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
 from giga.data.kitti import KittiOdometry
+from giga.testing.configs import composed
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def build(config: str, overrides: dict, device: str):
-    node = OmegaConf.load(ROOT / "conf" / "tracker" / "features" / f"{config}.yaml")
-    return instantiate(OmegaConf.merge({"device": device}, {"f": node}, {"f": overrides}).f)
+    node = composed("tracker=dfvo", f"tracker/features={config}", f"device={device}").tracker.features
+    return instantiate(OmegaConf.merge(node, overrides))
 
 
 def tracker_pattern(backend, images) -> np.ndarray:

@@ -18,9 +18,9 @@ from pathlib import Path
 
 from _common import report
 from hydra.utils import instantiate
-from omegaconf import OmegaConf
 
 from giga.data.kitti import KittiOdometry
+from giga.testing.configs import composed
 from giga.tracker.dfvo.tracker import DFVOTracker
 from giga.tracker.features.base import FeatureBackend, Features
 from giga.types import TrackingContext
@@ -68,8 +68,7 @@ class Timed(FeatureBackend):
 
 
 def build(config: str, device: str) -> FeatureBackend:
-    node = OmegaConf.load(ROOT / "conf" / "tracker" / "features" / f"{config}.yaml")
-    return instantiate(OmegaConf.merge({"device": device}, {"f": node}).f)
+    return instantiate(composed("tracker=dfvo", f"tracker/features={config}", f"device={device}").tracker.features)
 
 
 def run(backend: FeatureBackend, frames) -> dict:

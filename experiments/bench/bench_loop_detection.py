@@ -31,6 +31,7 @@ from omegaconf import OmegaConf
 from giga.data.synthetic_city import SyntheticCity
 from giga.geometry import inverse
 from giga.testing import revisit
+from giga.testing.configs import composed
 from giga.testing.poses import pose_error
 from giga.types import DepthPrediction, Keyframe, TrackResult
 
@@ -39,8 +40,8 @@ SAME_WAY_DEG = 45.0
 
 
 def detector(**overrides):
-    """``loop=dbow`` from its shipped YAML, in the caller (deterministic)."""
-    node = OmegaConf.load(ROOT / "conf" / "loop" / "dbow.yaml")
+    """``loop=dbow`` as it ships, in the caller (deterministic)."""
+    node = composed("loop=dbow").loop
     return instantiate(OmegaConf.merge(node, {"asynchronous": False}, overrides), _convert_="all")
 
 
@@ -134,7 +135,7 @@ def main() -> None:
                "right_within": [args.max_error_m, args.max_error_deg],
                "load_average_start": round(os.getloadavg()[0], 2)}
     keyframes = city_keyframes(args.frames, args.keyframe_every)
-    min_gap = int(OmegaConf.load(ROOT / "conf" / "loop" / "dbow.yaml").min_gap)
+    min_gap = int(composed("loop=dbow").loop.min_gap)
     for hits in args.hits:
         loops, seconds = run_detector(keyframes, consecutive_hits=hits)
         found = score(keyframes, loops, min_gap, args.radius, args.max_error_m, args.max_error_deg)

@@ -40,9 +40,15 @@ class PoseGraphBackend(Backend, Stateful):
     STATE = ("_poses", "_edges", "_pending_loops", "last_solve")
     APPENDED = ("_edges",)
 
-    def __init__(self, iterations: int = 30, lambda_init: float = 1e-6, tolerance: float = 1e-6,
-                 odometry_sigma: tuple[float, float, float] = ODOMETRY_SIGMA,
-                 loop_sigma: tuple[float, float, float] = LOOP_SIGMA):
+    def __init__(
+        self,
+        iterations: int = 30,  # at most this many Levenberg-Marquardt iterations per solve (>= 1)
+        lambda_init: float = 1e-6,  # LM damping added to the diagonal of H at the start, then Nielsen's rule
+        tolerance: float = 1e-6,  # stop when a step lowers the cost by less than this share of it
+        # sigmas of an odometry edge: translation (m), rotation (deg), log scale
+        odometry_sigma: tuple[float, float, float] = ODOMETRY_SIGMA,
+        loop_sigma: tuple[float, float, float] = LOOP_SIGMA,  # the same for a verified loop edge
+    ):
         if iterations < 1:
             raise ConfigError(f"backend.iterations must be >= 1, got {iterations}")
         if not lambda_init > 0:

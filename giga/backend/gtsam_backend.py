@@ -15,7 +15,10 @@ INSTALL = "pip install 'giga-slam[gtsam]' (or pip install 'gtsam>=4.3,<4.4')"
 class GtsamBackend(PoseGraphBackend):
     solver_name = "gtsam"
 
-    def __init__(self, **kwargs):
+    def __init__(
+        self,
+        **kwargs,  # PoseGraphBackend's settings, the same as backend=sim3's
+    ):
         try:
             import gtsam  # noqa: F401 - only its presence is checked here
         except ImportError as exc:

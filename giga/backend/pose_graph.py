@@ -44,8 +44,8 @@ class Edges:
             raise ValueError("edge arrays must have one entry per edge, weights [E, 7]")
 
 
-#: Default sigmas (translation m, rotation deg, log scale) of an odometry and of a loop edge; the
-#: backend configs (conf/backend/*.yaml) repeat them.
+#: Default sigmas (translation m, rotation deg, log scale) of an odometry and of a loop edge
+#: (``PoseGraphBackend``'s defaults; ``giga-plugins --settings backend/sim3`` lists them).
 ODOMETRY_SIGMA = (0.02, 0.05, 0.002)
 LOOP_SIGMA = (0.05, 0.1, 0.01)
 

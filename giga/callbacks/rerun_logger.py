@@ -38,9 +38,17 @@ PATH_SENDS = 500  # the keyframe path is re-sent every len(keyframes) // PATH_SE
 
 
 class RerunLogger(Callback):
-    def __init__(self, save: bool = True, connect: str | None = None, spawn: bool = False, image_width: int = 480,
-                 max_map_points: int = 200_000, group: str | None = None, dir: str | None = None,
-                 run_config: dict[str, Any] | None = None):
+    def __init__(
+        self,
+        save: bool = True,  # write RUN_DIR/run.rrd
+        connect: str | None = None,  # a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy (start it with `rerun`)
+        spawn: bool = False,  # start a native viewer (needs a display)
+        image_width: int = 480,  # keyframe images and depth are sent at most this wide
+        max_map_points: int = 200_000,  # the final map's most opaque splat centres (0: the map is not sent)
+        group: str | None = None,  # rerun's application id; null: giga, or a sweep's folder name for its jobs
+        dir: str | None = None,  # the run folder, where run.rrd is written and map.ply read; the run sets it
+        run_config: dict[str, Any] | None = None,  # the resolved config, logged as a document; the run sets it
+    ):
         try:
             import rerun
         except ImportError as exc:

@@ -62,9 +62,21 @@ def serves_after_the_run(keep_serving: bool | str) -> bool:
 
 
 class ViserViewer(Callback):
-    def __init__(self, host: str = "127.0.0.1", port: int = 8080, keep_serving: bool | str = "auto",
-                 refresh_s: float = 0.5, map_every: int = 5, max_splats: int = 200_000, image_width: int = 320,
-                 frustum_images: int = 20, dir: str | None = None):
+    def __init__(
+        self,
+        host: str = "127.0.0.1",  # the address served: 0.0.0.0 to reach it from other machines
+        port: int = 8080,  # the next free one when taken (the address is printed)
+        # after the run, until Ctrl-C: auto = when started from a terminal; true: always (a script or sweep then
+        # waits for the Ctrl-C); false: exit as usual
+        keep_serving: bool | str = "auto",
+        refresh_s: float = 0.5,  # the page is redrawn at most this often (seconds)
+        # the live map (splats seen from the newest keyframe, and their render) every this many keyframes; 0: off
+        map_every: int = 5,
+        max_splats: int = 200_000,  # the most opaque splats sent to the page (0: no splats)
+        image_width: int = 320,  # keyframe images and renders are sent at most this wide
+        frustum_images: int = 20,  # the newest this many keyframe frustums carry their image
+        dir: str | None = None,  # the run folder, whose final map.ply is shown after the run; the run sets it
+    ):
         try:
             import viser
         except ImportError as exc:

@@ -21,9 +21,18 @@ ID_FILE = "wandb_id.txt"  # in the run folder
 
 
 class WandbLogger(Callback):
-    def __init__(self, project: str = "giga", mode: str = "offline", entity: str | None = None,
-                 tags: list[str] | tuple = (), log_every: int = 10, group: str | None = None, dir: str | None = None,
-                 run_config: dict[str, Any] | None = None):
+    def __init__(
+        self,
+        project: str = "giga",  # the wandb project
+        mode: str = "offline",  # offline (upload later with `wandb sync`) | online | disabled
+        entity: str | None = None,  # the wandb user or team; null: the account's default
+        tags: list[str] | tuple = (),  # tags of the wandb run
+        log_every: int = 10,  # the tracker's figures every this many frames (and at every keyframe)
+        group: str | None = None,  # the wandb group; null: a sweep's jobs are grouped by the sweep folder's name
+        # the run folder: wandb's files, the run's name and its wandb id (wandb_id.txt) for a resume; the run sets it
+        dir: str | None = None,
+        run_config: dict[str, Any] | None = None,  # the resolved config, the wandb run's config; the run sets it
+    ):
         if mode not in ("offline", "online", "disabled"):
             raise ConfigError(f"logger.mode must be offline, online or disabled, got {mode!r}")
         try:

@@ -122,7 +122,7 @@ def run(cfg: DictConfig) -> dict:
         _seed(cfg.seed)
         callbacks = [ProgressCallback(len(dataset), cfg.output.progress),
                      JournalCallback(run_dir, getattr(dataset, "intrinsics", None)),
-                     ResourceCallback(run_dir, cfg.output.get("resources_every", 100))]
+                     ResourceCallback(run_dir, cfg.output.resources_every)]
         if cfg.output.keyframe_images:
             callbacks.append(KeyframeImageCallback(run_dir))
         sweep = Path(hydra_cfg.sweep.dir).name if hydra_cfg.mode == RunMode.MULTIRUN else None  # its jobs: one group
@@ -172,7 +172,7 @@ def run(cfg: DictConfig) -> dict:
         log.debug(result.error_traceback)
     elif metrics["status"] == "degraded":
         log.error("the run is degraded: %d of %d frames lost (eval.max_lost_fraction=%s); outputs in %s",
-                  metrics["n_lost"], metrics["n_frames"], cfg.eval.get("max_lost_fraction"), run_dir)
+                  metrics["n_lost"], metrics["n_frames"], cfg.eval.max_lost_fraction, run_dir)
     if code:
         _end(code, f"status {metrics['status']}, outputs in {run_dir}")
     return metrics
@@ -184,10 +184,10 @@ def _keyframe_store(cfg: DictConfig, dataset, run_dir: Path):
     from giga.errors import ConfigError
     from giga.keyframe_store import KeyframeStore
 
-    resident = cfg.get("memory", {}).get("resident_keyframes")
+    resident = cfg.memory.resident_keyframes
     if resident is None:
         return KeyframeStore()
-    if not isinstance(resident, int) or resident < 1:
+    if resident < 1:
         raise ConfigError(f"memory.resident_keyframes must be an integer >= 1 or null (all in memory), "
                           f"got {resident!r}")
     if not callable(getattr(dataset, "frame", None)):
@@ -201,8 +201,8 @@ def _checkpoint_plan(cfg: DictConfig, run_dir: Path):
     from giga.checkpoint import CHECKPOINT, CheckpointPlan
     from giga.errors import ConfigError
 
-    every = cfg.get("checkpoint", {}).get("every_keyframes", 0)
-    if not isinstance(every, int) or isinstance(every, bool) or every < 0:
+    every = cfg.checkpoint.every_keyframes
+    if every < 0:
         raise ConfigError(f"checkpoint.every_keyframes must be an integer >= 0 (0: no checkpoints), got {every!r}")
     return CheckpointPlan(run_dir / CHECKPOINT, every, {"config": _config_text(cfg)}) if every else None
 
@@ -214,8 +214,8 @@ def _map_asynchronous(cfg: DictConfig) -> bool:
     from giga.device import resolve_device
     from giga.errors import ConfigError
 
-    value, behind = cfg.mapping.get("asynchronous", "auto"), cfg.mapping.get("max_behind", 2)
-    if not isinstance(behind, int) or isinstance(behind, bool) or behind < 1:
+    value, behind = cfg.mapping.asynchronous, cfg.mapping.max_behind
+    if behind < 1:
         raise ConfigError(f"mapping.max_behind must be an integer >= 1 (keyframes queued for the map), got {behind!r}")
     if isinstance(value, bool):
         return value
@@ -365,7 +365,7 @@ def _app(cfg: DictConfig) -> float | None:
 
     try:
         metrics = run(cfg)
-        key = cfg.eval.get("objective")
+        key = cfg.eval.objective
         if key:
             value = figure_of(metrics, key)  # a run without the figure (no ground truth) is a failed trial
             return float(value) if isinstance(value, (int, float)) else float("nan")
@@ -410,6 +410,27 @@ def _register_resolvers() -> None:
 
     # cached: Hydra reads the run folder's name more than once, and it must be one folder
     OmegaConf.register_new_resolver("giga_fresh_dir", fresh_run_dir, use_cache=True, replace=True)
+    OmegaConf.register_new_resolver("giga_groups", _selectable_groups, replace=True)
+
+
+def _selectable_groups() -> str:
+    """``--help``'s list of groups and their options: Hydra's, less the schemas the options start from."""
+    from hydra.core.global_hydra import GlobalHydra
+
+    from giga.schemas import SCHEMA_GROUP
+
+    loader = GlobalHydra.instance().config_loader()
+
+    def groups(parent: str = "") -> list[str]:
+        out = []
+        for name in loader.list_groups(parent):
+            group = f"{parent}/{name}" if parent else name
+            if group in ("hydra", SCHEMA_GROUP):
+                continue
+            out += [group] * bool(loader.get_group_options(group)) + groups(group)
+        return out
+
+    return "\n".join(f"{g}: {', '.join(sorted(loader.get_group_options(g)))}" for g in sorted(groups()))
 
 
 def _resumed_args(args: list[str]) -> list[str]:

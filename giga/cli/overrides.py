@@ -30,7 +30,7 @@ def override_problem(args: list[str]) -> str | None:
     except MissingConfigException as exc:
         return _missing_option(str(exc))
     except ConfigCompositionException as exc:
-        return _unknown_key(str(exc), overrides)
+        return _wrong_value(exc) or _unknown_key(str(exc), overrides)
     except OverrideParseException as exc:
         return f"cannot read the overrides ({str(exc).splitlines()[0]}): write them as key=value"
     return None
@@ -47,6 +47,9 @@ def compose(overrides: list[str]):
     from hydra import compose, initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
+    from giga.plugins.search_path import register_search_path
+
+    register_search_path()
     GlobalHydra.instance().clear()
     try:
         with initialize_config_module("giga.conf", version_base="1.3"):
@@ -76,10 +79,38 @@ def _unknown_key(message: str, overrides: list[str]) -> str:
 
     cfg = compose([o for o in overrides if override_key(o) != key])
     node = OmegaConf.select(cfg, parent) if parent else cfg
-    names = [str(k) for k in node.keys()] if hasattr(node, "keys") else []
+    names = [str(k) for k in node.keys() if not str(k).startswith("_")] if hasattr(node, "keys") else []
     known = [f"{parent}.{n}" if parent else n for n in difflib.get_close_matches(leaf, names, SUGGESTIONS)]
     where = parent if parent else "giga's config"
+    if OmegaConf.get_type(node) not in (dict, None):  # a component's schema: there is nothing to add
+        return f"{key}: {where} has no setting {leaf}{_did_you_mean(known)}; its settings are {', '.join(names)}"
     return f"{key}: {where} has no setting {leaf}{_did_you_mean(known)}; +{key}=... would add one"
+
+
+_TYPE_NAMES = {"Integer": "an integer", "Float": "a number", "bool": "true or false", "String": "a string"}
+
+
+def _wrong_value(exc: Exception) -> str | None:
+    """A value the component's schema refuses (``giga.schemas``), as one sentence naming the key."""
+    from omegaconf.errors import ValidationError
+
+    cause = exc.__cause__
+    while cause is not None and not isinstance(cause, ValidationError):
+        cause = cause.__cause__
+    if cause is None or not cause.full_key:
+        return None
+    wanted = re.search(r"could not be converted to (\w+)|is not a valid (bool)", str(cause))
+    if wanted is None:  # a group given a single value, or an option given where a setting is
+        return f"{cause.full_key}: {str(cause).splitlines()[0]}"
+    name = wanted[1] or wanted[2]
+    return f"{cause.full_key} must be {_TYPE_NAMES.get(name, name)}, got {cause.value!r}{_spelling(cause.value, name)}"
+
+
+def _spelling(value, kind: str) -> str:
+    """YAML writes infinity .inf, which Hydra's command line reads as a string: say how it is written there."""
+    if kind == "Float" and isinstance(value, str) and value.lower().lstrip("+-") in (".inf", ".nan"):
+        return f" (on the command line write {value.replace('.', '')}: Hydra reads {value} there as a string)"
+    return ""
 
 
 def _did_you_mean(close: list[str]) -> str:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import difflib
+import inspect
 import json
 import sys
 
@@ -13,9 +15,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--check", nargs="*", metavar="GROUP",
                         help="build every component option (of these groups; none named: all) as a run on the "
                              "embedded data would, and say which cannot run here, why, and what runs instead")
+    parser.add_argument("--settings", metavar="GROUP/OPTION",
+                        help="every setting of one option (tracker/dfvo, tracker/features/sift): the value it "
+                             "composes to, the class default where that differs, and what the setting means")
     args = parser.parse_args(argv)
     if args.check is not None:
         return _check(args.check)
+    if args.settings is not None:
+        return _settings(args.settings)
 
     from giga.plugins.catalog import EXTERNAL, GROUPS, list_options
     from giga.plugins.manager import load_plugins
@@ -78,6 +85,53 @@ def _check(groups: list[str]) -> int:
             else:
                 print(f"  {option:<18} falls back to {group}={fallback.used}: {fallback.reason}")
     return 0
+
+
+def _settings(option: str) -> int:
+    """Print every setting of ``group/option`` as it composes, with its meaning."""
+    from giga.cli.overrides import compose
+    from giga.errors import ConfigError
+    from giga.plugins.catalog import list_options
+    from giga.setting_docs import setting_rows
+
+    group, _, name = option.replace("=", "/").rpartition("/")
+    known = {f"{o.group}/{o.name}": o for o in list_options() if o.target}
+    if f"{group}/{name}" not in known:
+        close = difflib.get_close_matches(f"{group}/{name}", known, 1)
+        hint = f" (did you mean {close[0]}?)" if close else ""
+        print(f"giga-plugins: error: --settings {option}: no component option of that name{hint}; the options "
+              f"with settings are {', '.join(sorted(known))}", file=sys.stderr)
+        return 2
+    from omegaconf import OmegaConf
+
+    try:
+        node = OmegaConf.select(compose([f"{group}={name}"]), group.replace("/", "."))
+        rows = setting_rows(node)
+    except (ConfigError, ImportError) as exc:
+        print(f"giga-plugins: error: --settings {option}: {exc}", file=sys.stderr)
+        return 2
+    print(f"{group}={name}: {known[f'{group}/{name}'].target}")
+    width = max((len(r.key) for r in rows), default=0)
+    for r in rows:
+        if r.component:
+            value = f"{r.value} (a component: giga-plugins --settings {group}/{r.key}/OPTION)"
+        else:
+            value = _yaml(r.value) + ("" if _same(r.value, r.default) else f"  (class default {_yaml(r.default)})")
+        print(f"  {r.key:<{width}}  {value}" + (f"\n  {'':<{width}}    {r.doc}" if r.doc else ""))
+    return 0
+
+
+def _yaml(value) -> str:
+    if value is inspect.Parameter.empty:
+        return "(none: required)"
+    if isinstance(value, tuple):
+        value = list(value)
+    return json.dumps(value) if not isinstance(value, str) or not value else value
+
+
+def _same(value, default) -> bool:
+    return value == default or (isinstance(default, tuple) and value == list(default)) or (
+        isinstance(value, str) and (value.startswith("${") or value == "???"))
 
 
 if __name__ == "__main__":

@@ -52,7 +52,14 @@ class A2D2(SequenceDataset):
 
     name = "a2d2"
 
-    def __init__(self, root, sequence=None, start: int = 0, end: int | None = None, stride: int = 1):
+    def __init__(
+        self,
+        root: str | Path,  # the A2D2 camera-lidar folder, holding cams_lidars.json (mandatory)
+        sequence=None,  # the drive's folder under root, holding camera/cam_front_center/ (null: root itself)
+        start: int = 0,  # the first raw frame used (0: the sequence's first)
+        end: int | None = None,  # the raw frame the selection stops before (exclusive; null: the sequence's end)
+        stride: int = 1,  # every this many raw frames from start (1: all)
+    ):
         self.root = expand(root, "data.root")
         self.folder = self.root if sequence is None else require_dir(self.root / str(sequence), "sequence folder")
         self._undistort: Undistorter | None = None

@@ -125,7 +125,12 @@ class SequenceDataset(Stateful):
     name = "sequence"
     STATE = ("skipped_frames",)
 
-    def __init__(self, start: int = 0, end: int | None = None, stride: int = 1):
+    def __init__(
+        self,
+        start: int = 0,  # the first raw frame used (0: the sequence's first)
+        end: int | None = None,  # the raw frame the selection stops before (exclusive; null: the sequence's end)
+        stride: int = 1,  # every this many raw frames from start (1: all)
+    ):
         if stride < 1:
             raise DatasetError(f"data.stride must be >= 1, got {stride}")
         if start < 0:

@@ -56,7 +56,14 @@ class EurocMav(SequenceDataset):
 
     name = "euroc"
 
-    def __init__(self, root, sequence=None, start: int = 0, end: int | None = None, stride: int = 1):
+    def __init__(
+        self,
+        root: str | Path,  # a EuRoC sequence folder (holding mav0/), or the folder of several (mandatory)
+        sequence=None,  # the sequence's folder under root, e.g. MH_01_easy (null: root is the sequence)
+        start: int = 0,  # the first raw frame used (0: the sequence's first)
+        end: int | None = None,  # the raw frame the selection stops before (exclusive; null: the sequence's end)
+        stride: int = 1,  # every this many raw frames from start (1: all)
+    ):
         root = expand(root, "data.root")
         self.folder = root if sequence is None else require_dir(root / str(sequence), "sequence folder")
         super().__init__(start, end, stride)

@@ -23,8 +23,15 @@ class ImageFolder(SequenceDataset):
 
     name = "folder"
 
-    def __init__(self, root, intrinsics=None, fps: float = 10.0, start: int = 0, end: int | None = None,
-                 stride: int = 1):
+    def __init__(
+        self,
+        root: str | Path,  # the folder of images, read in name order (mandatory)
+        intrinsics=None,  # the intrinsics YAML: fx, fy, cx, cy, optionally width, height (null: root/intrinsics.yaml)
+        fps: float = 10.0,  # the images' frame rate: frame i is at i / fps seconds
+        start: int = 0,  # the first raw frame used (0: the sequence's first)
+        end: int | None = None,  # the raw frame the selection stops before (exclusive; null: the sequence's end)
+        stride: int = 1,  # every this many raw frames from start (1: all)
+    ):
         self.root = expand(root, "data.root")
         default = self.root / "intrinsics.yaml"
         self.intrinsics_path = default if intrinsics is None else Path(str(intrinsics)).expanduser()

@@ -65,7 +65,14 @@ class FourSeasons(SequenceDataset):
 
     name = "fourseasons"
 
-    def __init__(self, root, sequence=None, start: int = 0, end: int | None = None, stride: int = 1):
+    def __init__(
+        self,
+        root: str | Path,  # a 4Seasons recording (holding undistorted_images/), or the folder of several (mandatory)
+        sequence=None,  # the recording's folder under root (null: root is the recording)
+        start: int = 0,  # the first raw frame used (0: the sequence's first)
+        end: int | None = None,  # the raw frame the selection stops before (exclusive; null: the sequence's end)
+        stride: int = 1,  # every this many raw frames from start (1: all)
+    ):
         self.root = expand(root, "data.root")
         self.folder = self.root if sequence is None else require_dir(self.root / str(sequence), "sequence folder")
         super().__init__(start, end, stride)

@@ -65,8 +65,17 @@ class KittiOdometry(SequenceDataset):
 
     name = "kitti"
 
-    def __init__(self, root, sequence="00", camera: int | str = "auto", start: int = 0, end: int | None = None,
-                 stride: int = 1):
+    def __init__(
+        self,
+        root: str | Path,  # the KITTI odometry folder, holding sequences/ and optionally poses/ (mandatory)
+        sequence="00",  # the sequence number, 00-21 (poses/ has ground truth for 00-10)
+        # 2 (left colour, the paper's) where image_2 holds the whole sequence, else 0 (left grey), saying so;
+        # or 0-3 (0, 1: left, right grey; 2, 3: left, right colour)
+        camera: int | str = "auto",
+        start: int = 0,  # the first raw frame used (0: the sequence's first)
+        end: int | None = None,  # the raw frame the selection stops before (exclusive; null: the sequence's end)
+        stride: int = 1,  # every this many raw frames from start (1: all)
+    ):
         self.root = expand(root, "data.root")
         try:
             self.sequence = f"{int(sequence):02d}"

@@ -10,6 +10,7 @@ exists the sequence is cut down to the frames that have a pose: the others have 
 from __future__ import annotations
 
 import logging
+from pathlib import Path
 
 import numpy as np
 
@@ -44,8 +45,15 @@ class Kitti360(SequenceDataset):
 
     name = "kitti360"
 
-    def __init__(self, root, sequence="2013_05_28_drive_0000_sync", camera: int = 0, start: int = 0,
-                 end: int | None = None, stride: int = 1):
+    def __init__(
+        self,
+        root: str | Path,  # the KITTI-360 folder: data_2d_raw/, calibration/, optionally data_poses/ (mandatory)
+        sequence="2013_05_28_drive_0000_sync",  # the drive: its folder name, or its number (3: ..._drive_0003_sync)
+        camera: int = 0,  # the perspective camera: 0 (left) or 1 (right)
+        start: int = 0,  # the first raw frame used (0: the sequence's first)
+        end: int | None = None,  # the raw frame the selection stops before (exclusive; null: the sequence's end)
+        stride: int = 1,  # every this many raw frames from start (1: all)
+    ):
         self.root = expand(root, "data.root")
         self.sequence = drive_name(sequence)
         if camera not in (0, 1):

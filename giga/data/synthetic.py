@@ -84,11 +84,28 @@ class SyntheticStreet(RenderedSequence):
 
     name = "synthetic"
 
-    def __init__(self, n_frames: int = 150, width: int = 480, height: int = 144, seed: int = 0,
-                 step_m: float = 1.0, start: int = 0, end: int | None = None, stride: int = 1,
-                 building_height: float = 1.0, hills_distance: float = 0.0, hills_height: float = 40.0,
-                 block_aspect: float = 1.875, stops: list | None = None, speeds: list | None = None,
-                 sequence: str | None = None):
+    def __init__(
+        self,
+        # raw frames at 10 Hz: one lap of the block, then n_frames // 15 more that revisit the start (at least 2)
+        n_frames: int = 150,
+        width: int = 480,  # image width, pixels (at least 16)
+        height: int = 144,  # image height, pixels (at least 16)
+        seed: int = 0,  # the street drawn: buildings, their facades and textures
+        step_m: float = 1.0,  # metres driven per frame
+        start: int = 0,  # the first raw frame used (0: the sequence's first)
+        end: int | None = None,  # the raw frame the selection stops before (exclusive; null: the sequence's end)
+        stride: int = 1,  # every this many raw frames from start (1: all)
+        building_height: float = 1.0,  # scale of the facades' heights (ablation_lod lowers them to see far)
+        hills_distance: float = 0.0,  # metres to a ring of hills around the block (0: none)
+        hills_height: float = 40.0,  # the hills' height, metres
+        block_aspect: float = 1.875,  # long side / short side of the block (ablation_lod: long straight streets)
+        stops: list | None = None,  # [[frame, length], ...]: the car waits length frames from raw frame `frame`
+        # [[frame, factor], ...]: from raw frame `frame` on it drives factor * step_m per frame
+        speeds: list | None = None,
+        # a sequence name with a number ("07", "2013_05_28_drive_0007_sync"): the street drawn with that seed,
+        # so a sweep over data.sequence (+experiment=gigaslam_kitti +smoke=small) runs here; null: data.seed
+        sequence: str | None = None,
+    ):
         if sequence is not None:
             seed = sequence_seed(str(sequence))
         if n_frames < 2 or width < 16 or height < 16 or not step_m > 0 or not block_aspect >= 1:

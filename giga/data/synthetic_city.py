@@ -34,8 +34,8 @@ NEAR = 50.0  # metres: the first pass of the caster; nearer rows of facades hide
 class CityGrid:
     """The city's blocks (``data.grid``)."""
 
-    blocks_x: int = 4  # blocks of the grid across x and along z (at least 1 each)
-    blocks_z: int = 4
+    blocks_x: int = 4  # blocks of the grid across x (at least 1)
+    blocks_z: int = 4  # blocks of the grid along z (at least 1)
     street_spacing: float = 72.0  # metres between the centre lines of parallel streets (at least 30)
 
 
@@ -107,11 +107,24 @@ class SyntheticCity(RenderedSequence):
 
     name = "synthetic_city"
 
-    def __init__(self, n_frames: int = 3000, width: int = 480, height: int = 144, seed: int = 0,
-                 step_m: float = 1.0, start: int = 0, end: int | None = None, stride: int = 1,
-                 grid: CityGrid = CityGrid(), building_height: float = 1.0,
-                 red_lights: float = 0.25, red_light_frames: int = 30, stops: list | None = None,
-                 speeds: list | None = None):
+    def __init__(
+        self,
+        n_frames: int = 3000,  # frames at 10 Hz (at least 2); the route grows as long as they need (20000 works)
+        width: int = 480,  # image width, pixels (at least 16)
+        height: int = 144,  # image height, pixels (at least 16)
+        seed: int = 0,  # the city drawn: buildings, route, red lights
+        step_m: float = 1.0,  # metres driven per frame
+        start: int = 0,  # the first raw frame used (0: the sequence's first)
+        end: int | None = None,  # the raw frame the selection stops before (exclusive; null: the sequence's end)
+        stride: int = 1,  # every this many raw frames from start (1: all)
+        grid: CityGrid = CityGrid(),  # the city's blocks
+        building_height: float = 1.0,  # scale of the facades' heights
+        red_lights: float = 0.25,  # share of the intersections reached where the car waits at a red light
+        red_light_frames: int = 30,  # frames it waits there (0: no red lights)
+        stops: list | None = None,  # [[frame, length], ...]: the car waits length frames from raw frame `frame`
+        # [[frame, factor], ...]: from raw frame `frame` on it drives factor * step_m per frame
+        speeds: list | None = None,
+    ):
         _check(n_frames >= 2, "n_frames", "must be >= 2", n_frames)
         _check(width >= 16 and height >= 16, "width, data.height", "must both be >= 16", f"{width}x{height}")
         _check(step_m > 0, "step_m", "must be > 0 metres per frame", step_m)

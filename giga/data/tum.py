@@ -11,6 +11,7 @@ each overridable.
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import numpy as np
 
@@ -35,9 +36,22 @@ class TumRgbd(SequenceDataset):
 
     name = "tum"
 
-    def __init__(self, root, sequence=None, max_dt: float = 0.02, fx: float | None = None,
-                 fy: float | None = None, cx: float | None = None, cy: float | None = None, start: int = 0,
-                 end: int | None = None, stride: int = 1):
+    def __init__(
+        self,
+        root: str | Path,  # a TUM RGB-D sequence folder (holding rgb.txt), or the folder of several (mandatory)
+        sequence=None,  # the sequence's folder under root, e.g. rgbd_dataset_freiburg1_xyz (null: root itself)
+        # seconds: an rgb frame takes the nearest depth map and pose within this (the streams' clocks differ)
+        max_dt: float = 0.02,
+        # focal length x (px) in place of the freiburg1/2/3 camera's the folder names (null: that camera's;
+        # a folder naming none needs all of fx, fy, cx, cy)
+        fx: float | None = None,
+        fy: float | None = None,  # focal length y (px), as fx
+        cx: float | None = None,  # principal point x (px), as fx
+        cy: float | None = None,  # principal point y (px), as fx
+        start: int = 0,  # the first raw frame used (0: the sequence's first)
+        end: int | None = None,  # the raw frame the selection stops before (exclusive; null: the sequence's end)
+        stride: int = 1,  # every this many raw frames from start (1: all)
+    ):
         root = expand(root, "data.root")
         self.folder = root if sequence is None else require_dir(root / str(sequence), "sequence folder")
         self.max_dt = float(max_dt)

@@ -29,8 +29,15 @@ class VideoFile(SequenceDataset):
     #: Forward gaps up to this many frames are decoded through rather than seeked.
     max_skip = 64
 
-    def __init__(self, root, intrinsics=None, fps: float | None = None, start: int = 0, end: int | None = None,
-                 stride: int = 1):
+    def __init__(
+        self,
+        root: str | Path,  # the video file, any container OpenCV can decode (mandatory)
+        intrinsics=None,  # the intrinsics YAML: fx, fy, cx, cy, optionally width, height (null: the video with .yaml)
+        fps: float | None = None,  # frame rate for the timestamps, frame i at i / fps (null: the container's own)
+        start: int = 0,  # the first raw frame used (0: the sequence's first)
+        end: int | None = None,  # the raw frame the selection stops before (exclusive; null: the sequence's end)
+        stride: int = 1,  # every this many raw frames from start (1: all)
+    ):
         self.path = expand(root, "data.root")
         if not self.path.is_file():
             raise DatasetError(f"data.root={self.path} is not a video file: use the folder dataset for images")

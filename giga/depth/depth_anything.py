@@ -39,8 +39,18 @@ class DepthAnythingV2(DepthModel):
 
     is_metric = True
 
-    def __init__(self, model: str = OUTDOOR, device: str = "auto", input_size: int = 518,
-                 revision: str | None = None, max_depth: float | None = None, cache: str | None = None):
+    def __init__(
+        self,
+        # a metric Depth Anything V2 checkpoint on Hugging Face (indoor:
+        # depth-anything/Depth-Anything-V2-Metric-Indoor-Large-hf); relative-depth ones are refused
+        model: str = OUTDOOR,
+        device: str = "auto",  # torch device: auto (cuda when there is one, else cpu) | cpu | cuda[:N]
+        input_size: int = 518,  # network input (multiple of 14): the frame is scaled until one side reaches it
+        revision: str | None = None,  # HF commit of the model repo; null: main as cached
+        max_depth: float | None = None,  # metres the head spans; null: the checkpoint's (80 outdoor, 20 indoor)
+        # folder of an on-disk depth cache shared by runs, e.g. depth.cache=~/.cache/giga/depth (null: none)
+        cache: str | None = None,
+    ):
         _check_input_size(input_size)
         transformers = _import_transformers()
         folder, commit = snapshot(model, revision, ["*.json", "*.safetensors"], FALLBACK)

@@ -52,10 +52,25 @@ class UniDepth(DepthModel):
 
     is_metric = True
 
-    def __init__(self, version: str = "v2", backbone: str = "vitl14", revision: str | None = None,
-                 resolution_level: int | None = None, interpolation_mode: str | None = None,
-                 long_side: int | None = None, device: str = "auto", use_predicted_intrinsics: bool = False,
-                 cache: str | None = None):
+    def __init__(
+        self,
+        version: str = "v2",  # v2 | v1
+        backbone: str = "vitl14",  # v2: vitl14 | vits14; v1: vitl14 | cnvnxtl
+        # HF commit of lpiccinelli/unidepth-<version>-<backbone>; null: giga's pin (v2), else main
+        revision: str | None = None,
+        # v2 only, 0-10: the network's pixel budget, speed vs detail; null: 10 (the most)
+        resolution_level: int | None = None,
+        # v2 only, depth upsampling: bilinear | nearest-exact | nearest | bicubic; null: bilinear
+        # (nearest-exact keeps object edges from blending into flying pixels)
+        interpolation_mode: str | None = None,
+        # shrink frames to this longer side (px) before the network, e.g. 640; null: as they are
+        long_side: int | None = None,
+        device: str = "auto",  # torch device: auto (cuda when there is one, else cpu) | cpu | cuda[:N]
+        # true: UniDepth estimates the camera (returned with the depth); false: the dataset's intrinsics go in
+        use_predicted_intrinsics: bool = False,
+        # folder of an on-disk depth cache shared by runs, e.g. depth.cache=~/.cache/giga/depth (null: none)
+        cache: str | None = None,
+    ):
         _check_options(version, backbone, resolution_level, interpolation_mode, long_side)
         models = _import_models()
         repo = f"lpiccinelli/unidepth-{version}-{backbone}"

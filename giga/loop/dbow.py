@@ -55,10 +55,30 @@ class DBoWLoopDetector(LoopDetector, Stateful):
     APPENDED = ("_entries", "rejected")
     TRANSIENT = ("_worker", "index")  # its uncollected results are saved (state_dict); the index is the entries'
 
-    def __init__(self, vocabulary: str | None = None, vocabulary_k: int = 10, vocabulary_depth: int = 4,
-                 orb: OrbSettings = OrbSettings(), top_k: int = 4, min_gap: int = 50, min_score: float = 0.034,
-                 min_relative_score: float = 0.8, consecutive_hits: int = 1, consistency_radius: int = 3,
-                 nms_radius: int = 25, verify: VerifySettings = VerifySettings(), asynchronous: bool = True):
+    def __init__(
+        self,
+        # a .npz from `giga-vocab` or a DBoW2 .txt (ORB-SLAM's ORBvoc.txt); null: giga's own, built once and cached
+        vocabulary: str | None = None,
+        vocabulary_k: int = 10,  # built-in vocabulary: branching factor of the tree (DBoW2's usual 10)
+        vocabulary_depth: int = 4,  # built-in vocabulary: levels (k^depth words at most; trained in seconds)
+        orb: OrbSettings = OrbSettings(),  # ORB features of a keyframe, for its words and its verification
+        top_k: int = 4,  # best database entries kept per query (authors: top-4)
+        min_gap: int = 50,  # a match is at least this many keyframes older than the query (authors: 50)
+        # absolute L1 score gate (the authors' value, set for a ~1M-word vocabulary; inert for small ones)
+        min_score: float = 0.034,
+        # score / score against the previous keyframe (DBoW2's normalised score; vocabulary-independent)
+        min_relative_score: float = 0.8,
+        # a candidate must be found by this many consecutive queries (authors: 3). 1: dfvo's keyframes lie far
+        # apart on straights, so a short revisit holds one keyframe and 3 hits can never happen; wrong places are
+        # rejected by the geometric check (inliers, ratio), not by this gate (docs/benchmarks.md, "Loop
+        # detection: precision and recall")
+        consecutive_hits: int = 1,
+        consistency_radius: int = 3,  # ... each within this many keyframes of the previous one's match
+        # no second loop within this many keyframes of an accepted one, at both ends (authors: 25)
+        nms_radius: int = 25,
+        verify: VerifySettings = VerifySettings(),  # the geometric check of a candidate
+        asynchronous: bool = True,  # detect on a background thread; false: in the caller (deterministic, for tests)
+    ):
         _check(top_k >= 1, "top_k", f"must be >= 1, got {top_k}")
         _check(min_gap >= 1, "min_gap", f"must be >= 1 keyframe, got {min_gap}")
         _check(consecutive_hits >= 1, "consecutive_hits", f"must be >= 1, got {consecutive_hits}")

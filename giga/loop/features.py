@@ -18,11 +18,13 @@ import numpy as np
 class OrbSettings:
     """ORB features of a keyframe, for its words and its verification (``loop.orb``)."""
 
-    n_features: int = 500  # per keyframe (authors: 500)
-    scale: float = 0.5  # images are resized by this factor ...
-    min_width: int = 480  # ... but never below this width (nor enlarged)
-    fast_threshold: int = 20
-    n_levels: int = 3  # pyramid levels (OpenCV: 8, which verified fewer and worse loop poses)
+    n_features: int = 500  # at most this many per keyframe (authors: 500)
+    scale: float = 0.5  # images are resized by this factor (authors: half size) ...
+    min_width: int = 480  # ... but never below this width (nor enlarged): small images keep enough features
+    fast_threshold: int = 20  # FAST corner threshold (intensity difference, 0-255), OpenCV's default
+    # pyramid levels (OpenCV's default 8 verifies fewer pairs and worse loop poses: docs/benchmarks.md,
+    # "Loop verification")
+    n_levels: int = 3
 
     def __post_init__(self) -> None:
         if self.n_features < 10 or not 0 < self.scale <= 1 or self.min_width < 32 or self.n_levels < 1:

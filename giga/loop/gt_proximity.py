@@ -22,8 +22,13 @@ class GroundTruthProximity(LoopDetector, Stateful):
     requires = frozenset({"gt_poses"})
     STATE = ("_poses", "_accepted")
 
-    def __init__(self, max_distance_m: float = 3.0, max_angle_deg: float = 20.0, min_gap: int = 50,
-                 nms_radius: int = 25):
+    def __init__(
+        self,
+        max_distance_m: float = 3.0,  # keyframes whose true positions are this close revisit a place ...
+        max_angle_deg: float = 20.0,  # ... when they also look the same way, within this angle
+        min_gap: int = 50,  # and the match is at least this many keyframes older (as loop=dbow)
+        nms_radius: int = 25,  # one loop per place pair: none within this many keyframes of an accepted one (as dbow)
+    ):
         if not max_distance_m > 0 or not max_angle_deg > 0 or min_gap < 1 or nms_radius < 0:
             raise ConfigError("loop: gt_proximity needs max_distance_m > 0, max_angle_deg > 0, min_gap >= 1 and "
                               f"nms_radius >= 0, got {max_distance_m}, {max_angle_deg}, {min_gap}, {nms_radius}")

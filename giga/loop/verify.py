@@ -42,14 +42,16 @@ MIN_SCALE_POINTS = 5
 class VerifySettings:
     """The geometric check of a loop candidate (``loop.verify``)."""
 
-    match_ratio: float = 0.8  # Lowe ratio on Hamming distances
-    min_inliers: int = 30
-    min_inlier_ratio: float = 0.3  # of the matches the model was fitted to
-    ransac_threshold_px: float = 2.0  # full-resolution pixels
-    ransac_iterations: int = 1000
-    max_depth_m: float = 50.0  # depth-map points farther than this are not used (noisy)
-    max_rotation_std_deg: float = 0.15  # the PnP pose's 1-sigma rotation (its worst direction) must be below this
-    edge_depth_ratio: float = EDGE_DEPTH_RATIO  # keypoints whose 3x3 depth spans more than this are not used
+    match_ratio: float = 0.8  # Lowe ratio of the ORB matches (on Hamming distances)
+    min_inliers: int = 30  # fewer PnP / essential-matrix inliers reject the candidate (>= 6)
+    min_inlier_ratio: float = 0.3  # and so does an inlier fraction below this, of the matches the model was fitted to
+    ransac_threshold_px: float = 2.0  # RANSAC reprojection threshold, full-resolution pixels
+    ransac_iterations: int = 1000  # PnP-RANSAC iterations
+    max_depth_m: float = 50.0  # depth-map points farther than this are not used for PnP (far depth is noisy)
+    # reject a PnP pose whose 1-sigma rotation (along its worst direction) exceeds this: not determined by its inliers
+    max_rotation_std_deg: float = 0.15
+    # keypoints whose 3x3 depth spans more than this (relative) are on a depth edge: not used
+    edge_depth_ratio: float = EDGE_DEPTH_RATIO
 
     def __post_init__(self) -> None:
         if (self.min_inliers < 6 or not 0 <= self.min_inlier_ratio <= 1 or self.ransac_threshold_px <= 0

@@ -37,11 +37,11 @@ __all__ = ["GaussianMap", "load_ply"]
 class GaussianLearningRates:
     """Adam's learning rate per parameter group (``map.lr``; MonoGS's)."""
 
-    means: float = 0.0016
-    color: float = 0.0075
-    opacity: float = 0.02
-    scaling: float = 0.007
-    rotation: float = 0.002
+    means: float = 0.0016  # the Gaussians' centres (metres per step)
+    color: float = 0.0075  # their colour logits
+    opacity: float = 0.02  # their opacity logits
+    scaling: float = 0.007  # their log-scales
+    rotation: float = 0.002  # their quaternions
     exposure: float = 0.001  # per-keyframe exposure (log gain, bias), the first keyframe's fixed
 
 
@@ -53,15 +53,15 @@ class GaussianMap(SplatMap):
 
     def __init__(
         self,
-        render_width: int = 480,
-        pixel_subsample: int = 26,
-        initial_opacity: float = 0.5,
-        iterations: int = 100,
-        loss: LossWeights = LossWeights(),
-        lr: GaussianLearningRates = GaussianLearningRates(),
-        update_batch: int = 1 << 16,
-        device: str = "auto",
-        seed: int = 0,
+        render_width: int = 480,  # pixels of the mapped views; height in proportion, never wider than the frame
+        pixel_subsample: int = 26,  # a Gaussian per 1 in this many valid depth pixels
+        initial_opacity: float = 0.5,  # of a new Gaussian, in (0, 1)
+        iterations: int = 100,  # optimiser steps per keyframe over the window
+        loss: LossWeights = LossWeights(),  # weights of the mapping loss's terms (the reference's)
+        lr: GaussianLearningRates = GaussianLearningRates(),  # Adam's learning rate per parameter group (MonoGS's)
+        update_batch: int = 1 << 16,  # Gaussians per batch of a loop-closure update
+        device: str = "auto",  # auto (CUDA when present, else the CPU), cpu or cuda[:N]
+        seed: int = 0,  # seeds the pixels drawn for new Gaussians (with the keyframe id)
     ):
         if iterations < 0 or pixel_subsample < 1 or render_width < 16 or not 0 < initial_opacity < 1:
             raise ConfigError("map: iterations >= 0, pixel_subsample >= 1, render_width >= 16 and "

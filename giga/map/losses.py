@@ -21,10 +21,10 @@ class LossWeights:
     the reference leaves out."""
 
     l1: float = 0.95  # colour L1 (after exposure)
-    dssim: float = 0.0  # 1 - SSIM
+    dssim: float = 0.0  # 1 - SSIM: the paper's D-SSIM term, off in the authors' code (0: off)
     depth: float = 0.05  # L1 to the prior depth where it is valid
-    isotropy: float = 10.0  # MonoGS isotropy of the rendered Gaussians' scales
-    smooth: float = 0.0  # edge-aware depth smoothness (paper eq. smoothloss)
+    isotropy: float = 10.0  # MonoGS isotropy: how far the rendered Gaussians' scales stray from round
+    smooth: float = 0.0  # the paper's edge-aware depth smoothness (eq. smoothloss), off in the authors' code (0: off)
 
 
 def expose(color: torch.Tensor, exposure: torch.Tensor) -> torch.Tensor:

@@ -22,5 +22,11 @@ class GigaSearchPath(SearchPathPlugin):
 
 
 def register_search_path() -> None:
-    """Idempotent: Hydra keeps one registration per class."""
+    """Idempotent: Hydra keeps one registration per class. The schemas the config files start from
+    are stored with it: the run's (``giga.run_settings``) and every component option's (``giga.schemas``)."""
+    from giga.run_settings import register_run_schema
+    from giga.schemas import register_schemas
+
     Plugins.instance().register(GigaSearchPath)
+    register_run_schema()
+    register_schemas()

@@ -68,7 +68,10 @@ class CpuRenderer(_EntryPointRenderer):
 class GsplatRenderer(_EntryPointRenderer):
     """gsplat's CUDA rasteriser (``rasterize_gsplat``); Gaussians are moved to ``device`` to render."""
 
-    def __init__(self, device: str = "auto") -> None:
+    def __init__(
+        self,
+        device: str = "auto",  # auto, cuda or cuda:N: the CUDA device the Gaussians are moved to, to render
+    ) -> None:
         if not torch.cuda.is_available():
             raise ComponentUnavailable("renderer=gsplat needs CUDA and this machine has none", fallback="cpu")
         self.device = resolve_device(device)

@@ -49,7 +49,7 @@ def drifting_graph(gt: np.ndarray, loops: list[tuple[int, int]], seed: int = 0, 
     for rel in odometry:
         initial.append(initial[-1] @ rel)
     loop_rel = np.stack([inverse(truth[a]) @ truth[b] for a, b in loops]) if loops else np.zeros((0, 4, 4))
-    # by default the information the backends give their edges (conf/backend/*.yaml)
+    # by default the information the backends give their edges (giga-plugins --settings backend/sim3)
     odometry_info = information(*ODOMETRY_SIGMA) if odometry_info is None else odometry_info
     loop_info = information(*LOOP_SIGMA) if loop_info is None else loop_info
     edges = Edges(

@@ -15,7 +15,12 @@ class GroundTruthTracker(Tracker, Stateful):
     requires = frozenset({"gt_poses"})
     STATE = ()  # each pose is the dataset's: nothing to carry between frames
 
-    def __init__(self, min_translation_m: float = 2.5, min_rotation_deg: float = 10.0, max_interval: int = 10):
+    def __init__(
+        self,
+        min_translation_m: float = 2.5,  # a keyframe once the camera moved this far (m) since the last one (0: off)
+        min_rotation_deg: float = 10.0,  # a keyframe once it turned this much (degrees) since the last one (0: off)
+        max_interval: int = 10,  # a keyframe once this many frames have passed since the last one (0: off)
+    ):
         self.gate = MotionGate(min_translation_m, min_rotation_deg, max_interval)
 
     def track(self, frame: Frame, depth: DepthPrediction | None, context: TrackingContext) -> TrackResult:

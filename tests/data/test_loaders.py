@@ -616,9 +616,13 @@ def test_video_bad_inputs(video, tmp_path):
 
 @pytest.mark.parametrize("name", ["kitti", "kitti360", "tum", "euroc", "fourseasons", "a2d2", "folder", "video"])
 def test_config_keys_are_the_constructor_arguments(name):
+    """The composed option (its YAML over the schema of its class) holds exactly the constructor's arguments."""
     from hydra.utils import get_class
+    from omegaconf import OmegaConf
 
-    config = yaml.safe_load((REPO / "conf" / "data" / f"{name}.yaml").read_text())
+    from giga.testing.configs import composed
+
+    config = OmegaConf.to_container(composed(f"data={name}").data, resolve=False)
     params = inspect.signature(get_class(config.pop("_target_")).__init__).parameters
     assert set(config) == set(params) - {"self"}
     assert config["root"] == "???"

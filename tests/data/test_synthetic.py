@@ -8,20 +8,16 @@ from __future__ import annotations
 
 import inspect
 import time
-from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
-import yaml
 
 from giga.data.synthetic import SyntheticStreet
 from giga.data.synthetic_scene import GROUND_Y
 from giga.errors import DatasetError
 from giga.geometry import relative, so3_log, transform_points
 from giga.types import Intrinsics
-
-REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
@@ -237,8 +233,11 @@ def test_places_differ_and_the_revisit_looks_the_same(street, frames):
 
 def test_config_holds_every_constructor_argument_with_its_default():
     from hydra.utils import instantiate
+    from omegaconf import OmegaConf
 
-    config = yaml.safe_load((REPO / "conf" / "data" / "synthetic.yaml").read_text())
+    from giga.testing.configs import composed
+
+    config = OmegaConf.to_container(composed("data=synthetic").data, resolve=False)
     params = inspect.signature(SyntheticStreet.__init__).parameters
     assert config.pop("_target_") == "giga.data.synthetic.SyntheticStreet"
     assert config == {name: p.default for name, p in params.items() if name != "self"}

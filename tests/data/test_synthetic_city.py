@@ -10,11 +10,9 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from giga.data.city_layout import DIRECTIONS, LEFT, RIGHT
 from giga.data.synthetic_city import SyntheticCity
@@ -23,7 +21,6 @@ from giga.errors import DatasetError
 from giga.geometry import transform_points
 from giga.types import Intrinsics
 
-REPO = Path(__file__).resolve().parents[2]
 REVISIT_WITHIN = 1500  # frames of the default drive in which both kinds of revisit happen
 
 
@@ -206,8 +203,11 @@ def test_a_20000_frame_drive_sets_up_and_renders_its_last_frame_quickly():
 
 def test_config_holds_every_constructor_argument_with_its_default():
     from hydra.utils import instantiate
+    from omegaconf import OmegaConf
 
-    config = yaml.safe_load((REPO / "conf" / "data" / "synthetic_city.yaml").read_text())
+    from giga.testing.configs import composed
+
+    config = OmegaConf.to_container(composed("data=synthetic_city").data, resolve=False)
     params = inspect.signature(SyntheticCity.__init__).parameters
     assert config.pop("_target_") == "giga.data.synthetic_city.SyntheticCity"
     defaults = {name: p.default for name, p in params.items() if name != "self"}

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,17 +20,17 @@ from giga.loop.pictures import write_loop_pictures
 from giga.loop.structure import on_depth_edge
 from giga.map.hash_lod.map import HashLoDMap
 from giga.pipeline import Components, Pipeline
+from giga.testing.configs import composed
 from giga.testing.contracts import keyframes_from
 from giga.testing.poses import pose_error
 from giga.types import LoopCandidate
 
 # The lap is 47 keyframes at the gt tracker's 3 m spacing: the authors' 50-keyframe gap is longer than the lap.
 GAP = 30
-CONF = Path(__file__).resolve().parents[2] / "conf" / "loop"
 
 
 def detect(keyframes, **overrides) -> tuple[DBoWLoopDetector, list[LoopCandidate]]:
-    # the authors' three consecutive hits (conf/loop/dbow.yaml ships one)
+    # the authors' three consecutive hits (loop=dbow ships one)
     detector = DBoWLoopDetector(**{"min_gap": GAP, "asynchronous": False, "consecutive_hits": 3, **overrides})
     loops = [loop for kf in keyframes for loop in detector.add_keyframe(kf)]
     return detector, loops
@@ -175,7 +174,7 @@ def test_sparse_keyframes_find_the_short_revisit_with_the_configured_gates(vocab
     configured gates must find the loop from that single keyframe, with the true pose, and no other."""
     _, frames = street
     keyframes = keyframes_from([frames[0]] + frames[7::13])  # frames 0, 7, 20, ..., 124, 137
-    conf = {k: v for k, v in OmegaConf.to_container(OmegaConf.load(CONF / "dbow.yaml")).items() if k != "_target_"}
+    conf = {k: v for k, v in OmegaConf.to_container(composed("loop=dbow").loop).items() if k != "_target_"}
     gap = 8  # the authors' 50 keyframes exceed this 12-keyframe lap
     assert true_revisits(keyframes, gap, radius_m=4.0) == {len(keyframes) - 1}  # only 137, 3 m before frame 0
     detector, loops = detect(keyframes, **{**conf, "min_gap": gap, "asynchronous": False})

@@ -1,17 +1,13 @@
 """The renderers pass the contract every Renderer must, and their configs build them."""
 
-from pathlib import Path
-
 import pytest
 import torch
-from omegaconf import OmegaConf
 
 from giga.build import instantiate
 from giga.errors import ComponentUnavailable
 from giga.renderer.renderers import CpuRenderer, GsplatRenderer, TorchRenderer, expected_depth
+from giga.testing.configs import composed
 from giga.testing.contracts import RendererContract, identity_camera, random_gaussians
-
-CONF = Path(__file__).resolve().parents[2] / "conf" / "renderer"
 
 
 class TestTorchRenderer(RendererContract):
@@ -26,13 +22,13 @@ class TestCpuRenderer(RendererContract):
 
 @pytest.mark.parametrize(("option", "cls"), [("cpu", CpuRenderer), ("torch", TorchRenderer)])
 def test_config_builds_the_renderer(option, cls):
-    assert isinstance(instantiate(OmegaConf.load(CONF / f"{option}.yaml"), "renderer"), cls)
+    assert isinstance(instantiate(composed(f"renderer={option}").renderer, "renderer"), cls)
 
 
 @pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has CUDA")
 def test_gsplat_without_cuda_falls_back_to_cpu():
     with pytest.raises(ComponentUnavailable) as info:
-        instantiate(OmegaConf.load(CONF / "gsplat.yaml"), "renderer")
+        instantiate(composed("renderer=gsplat").renderer, "renderer")
     assert info.value.fallbacks == ("cpu",)
     with pytest.raises(ComponentUnavailable):
         GsplatRenderer(device="cpu")

@@ -24,6 +24,7 @@ from giga.data.kitti import KittiOdometry
 from giga.errors import ComponentUnavailable, ConfigError
 from giga.geometry import relative, rotation_angle_deg
 from giga.plugins.catalog import list_options
+from giga.testing.configs import composed
 from giga.tracker.features.base import FeatureBackend
 from giga.tracker.features.lightglue import LightGlueBackend
 from giga.tracker.features.opencv import SIFTFeatures
@@ -41,10 +42,10 @@ def test_the_registry_lists_the_shipped_backends():
 
 
 def build(config: str) -> FeatureBackend:
+    """The backend as ``giga tracker/features=CONFIG device=cpu`` composes it (its YAML over its class's schema)."""
     from hydra.utils import instantiate
 
-    node = OmegaConf.load(CONF / f"{config}.yaml")
-    return instantiate(OmegaConf.merge({"device": "cpu"}, {"features": node}).features)
+    return instantiate(composed(f"tracker/features={config}", "device=cpu").tracker.features)
 
 
 @pytest.fixture(scope="module")
@@ -129,7 +130,7 @@ def test_resize_max_reports_original_pixels(kitti):
 
 @pytest.mark.parametrize("config", BACKENDS)
 def test_config_names_every_argument(config):
-    node = OmegaConf.to_container(OmegaConf.load(CONF / f"{config}.yaml"))  # unresolved
+    node = OmegaConf.to_container(composed(f"tracker/features={config}").tracker.features)  # unresolved
     module, _, cls = node.pop("_target_").rpartition(".")
     assert set(node) == set(inspect.signature(getattr(importlib.import_module(module), cls)).parameters)
     assert node.get("device", "${device}") == "${device}"

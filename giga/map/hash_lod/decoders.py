@@ -26,11 +26,12 @@ class DecoderSettings:
     """An anchor's size and the decoder's (``map.decoder``)."""
 
     n_offsets: int = 24  # Gaussians per anchor
-    feature_dim: int = 32
-    appearance_dim: int = 64  # per-keyframe appearance embedding (grows with the sequence)
+    feature_dim: int = 32  # length of an anchor's learnt feature, the MLPs' main input
+    appearance_dim: int = 64  # per-keyframe appearance embedding (one row per keyframe: grows with the sequence)
     hidden_dim: int = 32  # width of the decoder MLPs
     initial_opacity: float = 0.1  # of a new anchor's Gaussians (the reference's)
-    base_color: bool = False  # a base colour per Gaussian under the MLP's (giga's; not the paper's)
+    # true: a base colour per Gaussian under the MLP's (giga's, not the paper's; map=hash_lod_cpu has it)
+    base_color: bool = False
 
 
 def _mlp(n_in: int, hidden: int, n_out: int, final: nn.Module | None) -> nn.Sequential:

@@ -12,12 +12,16 @@ class Insertion:
     """Where a keyframe adds to the map (``map.insertion``)."""
 
     pixel_subsample: int = 26  # new anchors from 1 in this many valid depth pixels
-    # giga's, not the paper's: a new anchor's Gaussians start on the pixels around the one that made it, about
-    # as wide as their gap (false: zero offsets and the voxel size as every scale, the reference's)
+    # giga's, not the paper's (map=hash_lod_cpu has it): a new anchor's Gaussians start on the pixels around the
+    # one that made it, about as wide as their gap (false: zero offsets and the voxel size as every scale, the
+    # reference's)
     patch_offsets: bool = False
-    coverage_alpha: float = 0.0  # > 0: only where the map renders thinner than this (0: every new voxel, the paper)
-    fill_landmarks: bool = True  # depth=none: draw from a depth map interpolated between the tracker's landmarks
-    sky_distance: float = 1000.0  # metres: invalid pixels of a dense depth map (the synthetic sky) this far; 0: off
+    # > 0: a keyframe adds points only where the map renders thinner than this alpha (0: every new voxel, the paper)
+    coverage_alpha: float = 0.0
+    # depth=none: draw from a depth map interpolated between the tracker's landmarks (false: the landmarks)
+    fill_landmarks: bool = True
+    # metres: invalid pixels of a dense depth map (the synthetic sky) become points this far; 0: off
+    sky_distance: float = 1000.0
 
     def __post_init__(self) -> None:
         if self.pixel_subsample < 1 or not 0 <= self.coverage_alpha <= 1 or self.sky_distance < 0:

@@ -23,7 +23,7 @@ class LevelsOfDetail:
     voxel_sizes: tuple[float, ...] = (0.1, 0.25, 1.0, 5.0, 25.0)  # metres per level, fine to coarse
     bands: tuple[float, ...] = (20.0, 40.0, 80.0, 160.0)  # camera-distance switches between levels, metres
     levels: int | None = None  # use the first `levels` voxel sizes and the first levels-1 bands (None: all)
-    band_slack: float = 0.05  # a level takes points up to this share outside its band
+    band_slack: float = 0.05  # a level takes points up to this share (0.05: 5 %) outside its band
 
     def used(self) -> tuple[list[float], list[float]]:
         """Voxel sizes and bands of the levels in use, validated."""

@@ -84,15 +84,15 @@ PAGE_MIN_SHARE = 0.1  # ... and only when at least this share of it can go (else
 class AnchorLearningRates:
     """Adam's learning rate per parameter group (``map.lr``, the reference's); the offsets' decays."""
 
-    offset: float = 0.01  # decays exponentially to offset_final over offset_steps steps
-    offset_final: float = 1e-4
-    offset_steps: int = 30_000
-    feature: float = 0.0075
-    scaling: float = 0.007
-    mlp_opacity: float = 0.002
-    mlp_covariance: float = 0.004
-    mlp_color: float = 0.008
-    appearance: float = 0.05
+    offset: float = 0.01  # the anchors' offsets; decays exponentially to offset_final over offset_steps steps
+    offset_final: float = 1e-4  # the offsets' rate after the decay
+    offset_steps: int = 30_000  # optimiser steps of the decay (counted over the whole run), then offset_final
+    feature: float = 0.0075  # the anchors' features
+    scaling: float = 0.007  # the anchors' 6 log-scales (3 of their offsets, 3 bounding their Gaussians' scales)
+    mlp_opacity: float = 0.002  # the opacity MLP's weights
+    mlp_covariance: float = 0.004  # the covariance (scale and rotation) MLP's weights
+    mlp_color: float = 0.008  # the colour MLP's weights
+    appearance: float = 0.05  # the per-keyframe appearance embeddings
     base_color: float = 0.01  # per-Gaussian base colour logits, with decoder.base_color (giga's)
     exposure: float = 0.01  # per-keyframe exposure (log gain, bias), the first keyframe's fixed
 
@@ -105,19 +105,24 @@ class HashLoDMap(SplatMap):
 
     def __init__(
         self,
-        lod: LevelsOfDetail = LevelsOfDetail(),
-        decoder: DecoderSettings = DecoderSettings(),
-        insertion: Insertion = Insertion(),
-        loss: LossWeights = LossWeights(),
-        lr: AnchorLearningRates = AnchorLearningRates(),
-        pages: Paging = Paging(),
-        render_width: int = 480,
-        iterations: int = 100,
+        lod: LevelsOfDetail = LevelsOfDetail(),  # the levels: a voxel size each, and the camera distances between
+        decoder: DecoderSettings = DecoderSettings(),  # an anchor's size and the MLPs that decode it into Gaussians
+        insertion: Insertion = Insertion(),  # where a keyframe adds anchors
+        loss: LossWeights = LossWeights(),  # weights of the mapping loss's terms (the reference's)
+        lr: AnchorLearningRates = AnchorLearningRates(),  # Adam's learning rate per parameter group (the reference's)
+        pages: Paging = Paging(),  # a budget of anchors in memory, the rest on disk (not the paper's: off by default)
+        render_width: int = 480,  # pixels of the mapped views; height in proportion, never wider than the frame
+        iterations: int = 100,  # optimiser steps per keyframe over the window
+        # after the sequence: steps of colour refinement (the reference refines at the end), one random
+        # keyframe each; 0: off
         refine_iterations: int = 1000,
-        update_batch: int = 1 << 16,
-        threads: int | None = None,
+        update_batch: int = 1 << 16,  # anchors per batch of a loop-closure update and of the export
+        threads: int | None = None,  # torch and CPU-rasteriser threads while mapping (None: leave them as they are)
+        # without CUDA, build this map option instead and say so (map=hash_lod names hash_lod_cpu, the CPU
+        # budget); None: run as asked, the paper's budget on the CPU
         cpu_fallback: str | None = None,
-        device: str = "auto",
+        device: str = "auto",  # auto (CUDA when present, else the CPU), cpu or cuda[:N]
+        # seeds the decoder's initial weights, the pixels drawn for new anchors and the refinement's keyframes
         seed: int = 0,
     ):
         device = resolve_device(device)

@@ -32,8 +32,11 @@ from giga.checkpoint import CheckpointError, Stateful
 class Paging:
     """A budget of anchors in memory (``map.pages``; not the paper's, which keeps every anchor)."""
 
-    resident_anchors: int | None = None  # anchors kept in memory (None: all); beyond, the farthest go to disk
-    distance: float = 400.0  # ... but only those farther than this (m) from every camera at work; back within half
+    # anchors kept in memory (None: all, the paper); beyond, the farthest go to disk
+    resident_anchors: int | None = None
+    # ... but only those farther than this (m) from every camera at work; back within half (on a drive that
+    # keeps to a smaller area, less: docs/benchmarks.md, "Memory along a long drive")
+    distance: float = 400.0
 
     def __post_init__(self) -> None:
         if (self.resident_anchors is not None and self.resident_anchors < 1) or self.distance <= 0:

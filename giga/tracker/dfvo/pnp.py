@@ -20,7 +20,7 @@ class PnPSettings:
     """The fallback motion from the reference's points of known depth (``tracker.pnp``)."""
 
     threshold_px: float = 1.0  # RANSAC reprojection threshold
-    iterations: int = 100
+    iterations: int = 100  # RANSAC iterations
     max_depth_m: float = 50.0  # prior depth up to this is used
 
 def backproject(pts: np.ndarray, depth: np.ndarray, K: np.ndarray) -> np.ndarray:

@@ -19,8 +19,8 @@ class ScaleSettings:
     """The fit of a unit translation's length to the prior depth (``tracker.scale``)."""
 
     min_row: float = 0.3  # only keypoints below this fraction of the image height
-    min_depth_m: float = 0.0  # prior depth range (m)
-    max_depth_m: float = 100.0
+    min_depth_m: float = 0.0  # prior depth range (m): from this
+    max_depth_m: float = 100.0  # ... up to this
     min_points: int = 10  # fewer consistent points means the fit failed (-> PnP)
     threshold: float = 0.1  # relative depth-ratio tolerance of an inlier
 

@@ -107,9 +107,8 @@ class _Motion:
 class DFVOTracker(Tracker, Stateful):
     """Feature-based DF-VO: E/H by GRIC, depth-fitted scale, PnP fallback, flow keyframe gate, BA window.
 
-    ``features`` is the feature backend (the ``tracker/features`` config group). Defaults are the
-    authors' tracking settings (see the config ``conf/tracker/dfvo.yaml``); ``window.size: 0`` turns
-    the bundle-adjustment window off.
+    Defaults are the authors' tracking settings; ``giga-plugins --settings tracker/dfvo`` lists them
+    with what each means.
     """
 
     STATE = ("_ref", "_odom_ref", "_odom_prev", "_since_ref", "_velocity", "_speeds", "_scaled", "_lost", "_refine",
@@ -117,20 +116,28 @@ class DFVOTracker(Tracker, Stateful):
 
     def __init__(
         self,
-        features: FeatureBackend,
-        min_matches: int = 30,
-        min_inliers: int = 20,
+        features: FeatureBackend,  # keypoints and matches: the tracker/features group (giga-plugins lists them)
+        min_matches: int = 30,  # fewer matches to the reference: the frame is lost (constant-velocity prediction)
+        min_inliers: int = 20,  # fewer model inliers: the model is not trusted
+        # parallax (median match displacement with the rotation taken out) below this: no motion
         stationary_px: float = 0.15,
+        # less parallax: PnP on the reference's points, which stays the reference (the scale is neither
+        # measured nor updated); the first pair with more sets the monocular unit
         min_parallax_px: float = 4.0,
+        # a motion faster than this times the recent speed (or, from E, slower than 1/this) is a jump:
+        # PnP instead, else a constant-velocity prediction (inf: no check)
         max_speed_ratio: float = 1.3,
-        max_match_depth_m: float = 65.0,
-        max_lost_frames: int = 10,
+        max_match_depth_m: float = 65.0,  # matches whose prior depth is at least this are dropped (0: keep all)
+        max_lost_frames: int = 10,  # after this many lost frames in a row, restart from the current one
+        # matches noisier than this (MAD on the first pair; DISK and ORB are noisier than SIFT) are refined
+        # to sub-pixel by Lucas-Kanade (0: always, inf: never)
         refine_noise_px: float = 0.3,
-        two_view: TwoViewSettings = TwoViewSettings(),
-        structure: StructureSettings = StructureSettings(),
-        scale: ScaleSettings = ScaleSettings(),
-        pnp: PnPSettings = PnPSettings(),
-        keyframes: KeyframeSettings = KeyframeSettings(),
+        two_view: TwoViewSettings = TwoViewSettings(),  # E against H by GRIC
+        structure: StructureSettings = StructureSettings(),  # which matches of a pair become points
+        scale: ScaleSettings = ScaleSettings(),  # the fit of a unit translation's length to the prior depth
+        pnp: PnPSettings = PnPSettings(),  # the fallback motion from the reference's points of known depth
+        keyframes: KeyframeSettings = KeyframeSettings(),  # a keyframe when any criterion that is on is met
+        # depth=none: bundle adjustment over recent keyframes and their tracks (size 0: off)
         window: WindowSettings = WindowSettings(),
     ):
         if not isinstance(features, FeatureBackend):

@@ -47,14 +47,15 @@ class TwoViewSettings:
 
     estimator: str = "usac"  # E and H: ransac (OpenCV RANSAC, the reference) | usac (LO-RANSAC with a final polish)
     e_threshold_px: float = 0.2  # E inlier threshold (Sampson distance, px)
-    e_prob: float = 0.999
+    e_prob: float = 0.999  # RANSAC confidence of E
     h_threshold_px: float = 1.0  # homography RANSAC threshold (px)
     gric_sigma_px: float = 0.8  # match noise assumed by GRIC
     # never | monocular | always: GRIC uses the matches' own noise (MAD of E's residuals) when below
     # gric_sigma_px. Monocular: H there means PnP on the tracker's own, noisier structure, so H must
     # win only on real degeneracy
     gric_adaptive_sigma: str = "monocular"
-    min_cheirality_ratio: float = 0.1  # more than this share of the matches must lie in front of both cameras, near
+    # more than this share of the matches must lie in front of both cameras, within 50 baselines
+    min_cheirality_ratio: float = 0.1
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:

@@ -101,8 +101,16 @@ def hamming(da: np.ndarray, db: np.ndarray) -> np.ndarray:
 class SIFTFeatures(_OpenCVBackend):
     """OpenCV SIFT with ``max_keypoints`` strongest features."""
 
-    def __init__(self, max_keypoints: int = 2048, ratio: float = 0.8, contrast_threshold: float = 0.04,
-                 resize_max: int | None = 720):
+    def __init__(
+        self,
+        max_keypoints: int = 2048,  # the strongest SIFT keypoints kept per image (by detector response)
+        ratio: float = 0.8,  # Lowe ratio test on L2 distances: the nearest must be this much closer than the second
+        # OpenCV's; lower finds more keypoints, slower, no better pose (docs/benchmarks.md, "Feature backends")
+        contrast_threshold: float = 0.04,
+        # extract at this longer image side (null: full size, slower, no more accurate; docs/benchmarks.md,
+        # "Feature backends"); keypoints stay in frame pixels
+        resize_max: int | None = 720,
+    ):
         super().__init__(ratio, resize_max)
         self.max_keypoints, self.contrast_threshold = max_keypoints, contrast_threshold
 
@@ -122,8 +130,15 @@ class ORBFeatures(_OpenCVBackend):
     gaps, where the scale change needs the pyramid.
     """
 
-    def __init__(self, max_keypoints: int = 3000, ratio: float = 0.8, fast_threshold: int = 10,
-                 n_levels: int = 4, resize_max: int | None = None):
+    def __init__(
+        self,
+        max_keypoints: int = 3000,  # the strongest ORB keypoints kept per image (by detector response)
+        ratio: float = 0.8,  # ratio test on Hamming distances: the nearest must be this much closer than the second
+        fast_threshold: int = 10,  # FAST corner threshold (intensity difference) of OpenCV's ORB detector
+        n_levels: int = 4,  # pyramid levels (scale 1.2 each): fewer, finer keypoints than OpenCV's 8
+        # extract at this longer image side (null: full size); keypoints stay in frame pixels
+        resize_max: int | None = None,
+    ):
         super().__init__(ratio, resize_max)
         self.max_keypoints, self.fast_threshold, self.n_levels = max_keypoints, fast_threshold, n_levels
 

@@ -18,10 +18,14 @@ from giga.geometry import relative
 
 @dataclass(frozen=True)
 class OverlapGate:
-    min_overlap: float = 0.9  # MonoGS kf_overlap
-    translation: float = 0.08  # MonoGS kf_translation: a keyframe past this many median depths
-    min_translation: float = 0.05  # MonoGS kf_min_translation: low overlap counts past this many
-    max_interval: int = 10  # frames (0: off)
+    """MonoGS's keyframe rule (``tracker.keyframes``); moves are in median scene depths (1 where unknown)."""
+
+    # MonoGS kf_overlap: a view the map covers less than this makes a keyframe once it moved min_translation
+    min_overlap: float = 0.9
+    # MonoGS kf_translation: a move past this many median depths makes a keyframe in any case (0: off)
+    translation: float = 0.08
+    min_translation: float = 0.05  # MonoGS kf_min_translation: past this many median depths, low overlap makes one
+    max_interval: int = 10  # a keyframe in any case this many frames after the last one (0: off)
 
     def __post_init__(self) -> None:
         if not 0 <= self.min_overlap <= 1 or self.translation < 0 or self.min_translation < 0 or self.max_interval < 0:

@@ -20,9 +20,11 @@ from giga.types import Intrinsics, RenderOutput
 class LandmarkSeeding:
     """With depth=none, the points a new keyframe gives the map (``tracker.landmarks``)."""
 
-    stride: int = 4  # one every this many pixels ...
-    initial_depth: float = 2.0  # ... at the rendered depth, or at this depth where nothing is rendered (MonoGS)
-    initial_depth_noise: float = 0.1  # multiplicative log-normal noise on those depths
+    stride: int = 4  # a point every this many pixels of the rendered view, across and down
+    # the points' depth where the map renders nothing at all (the first keyframe; MonoGS); elsewhere the
+    # rendered depth, or its median where a pixel has none
+    initial_depth: float = 2.0
+    initial_depth_noise: float = 0.1  # standard deviation of the multiplicative log-normal noise on those depths
 
     def __post_init__(self) -> None:
         if self.stride < 1 or self.initial_depth <= 0:

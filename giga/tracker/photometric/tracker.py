@@ -47,7 +47,7 @@ class PoseLearningRates:
 
     rotation: float = 0.003  # radians per step (MonoGS cam_rot_delta)
     translation: float = 0.01  # tracker units (m with a metric depth model) per step
-    exposure: float = 0.01  # the affine brightness exp(a) * colour + b, with exposure=true
+    exposure: float = 0.01  # for the affine brightness exp(a) * colour + b (with exposure: true)
 
 
 class PhotometricTracker(Tracker, Stateful):
@@ -57,20 +57,23 @@ class PhotometricTracker(Tracker, Stateful):
 
     def __init__(
         self,
+        # pixels the view is rendered and compared at (height in proportion; narrower frames are not upsampled)
         render_width: int = 160,
-        iterations: int = 100,
-        lr: PoseLearningRates = PoseLearningRates(),
-        exposure: bool = True,
-        min_alpha: float = 0.5,
+        iterations: int = 100,  # Adam steps per frame at most (MonoGS: 100; 0: the prediction is only scored)
+        lr: PoseLearningRates = PoseLearningRates(),  # Adam's step sizes
+        exposure: bool = True,  # optimise an affine brightness exp(a) * colour + b with the pose
+        min_alpha: float = 0.5,  # pixels count where the render is at least this opaque
+        # colour pixels count where the image gradient (Sobel / 8, in [0, 1]) reaches this (0: every covered pixel)
         min_gradient: float = 0.01,
+        # loss = (1 - w) L1 colour + w L1 depth, where the frame has depth (MonoGS alpha 0.95; 0: colour only)
         depth_weight: float = 0.05,
-        patience: int = 20,
-        min_improvement: float = 1e-4,
-        min_coverage: float = 0.1,
-        first_pose: str = "identity",
-        keyframes: OverlapGate = OverlapGate(),
-        landmarks: LandmarkSeeding = LandmarkSeeding(),
-        seed: int = 0,
+        patience: int = 20,  # stop when the loss has not improved for this many steps
+        min_improvement: float = 1e-4,  # relative loss decrease that counts as an improvement
+        min_coverage: float = 0.1,  # less of the view covered by the map: the frame is lost (prediction returned)
+        first_pose: str = "identity",  # identity | gt (the dataset's pose of the first frame, when it has one)
+        keyframes: OverlapGate = OverlapGate(),  # MonoGS's keyframe rule: scene-relative motion and map coverage
+        landmarks: LandmarkSeeding = LandmarkSeeding(),  # depth=none: the points a new keyframe gives the map
+        seed: int = 0,  # seeds the noise on the seeded landmarks' depths
     ):
         if render_width < 16 or iterations < 0 or patience < 1:
             raise ConfigError(f"tracker: render_width >= 16, iterations >= 0 and patience >= 1 are required, got "

@@ -13,11 +13,11 @@ from giga.types import Intrinsics
 class OrbExtractor:
     """ORB-SLAM3's feature settings (``tracker.orb``); defaults are its KITTI settings."""
 
-    n_features: int = 2000  # per image
-    scale_factor: float = 1.2  # between pyramid levels
-    n_levels: int = 8
-    ini_fast: int = 20  # FAST threshold per grid cell ...
-    min_fast: int = 7  # ... lowered to this where a cell finds no corner
+    n_features: int = 2000  # ORB features per image
+    scale_factor: float = 1.2  # scale between pyramid levels
+    n_levels: int = 8  # pyramid levels (fewer where the image is too small for them all)
+    ini_fast: int = 20  # FAST threshold per grid cell, lowered to min_fast where a cell finds no corner
+    min_fast: int = 7  # FAST threshold of the cells that find no corner at ini_fast
 
     def __post_init__(self) -> None:
         fast_ok = 0 < self.min_fast <= self.ini_fast

@@ -53,9 +53,17 @@ MAX_RESTARTS = 3
 class ORBSLAM3Tracker(Tracker):
     """ORB-SLAM3 monocular through ``pyorbslam3``; ``vocabulary`` None trains giga's own 6-level tree."""
 
-    def __init__(self, vocabulary: str | None = None, fps: float = 10.0, pace: float = 1.0,
-                 orb: OrbExtractor = OrbExtractor(), keyframes: KeyframeSettings = KeyframeSettings(),
-                 console_log: str | None = None):
+    def __init__(
+        self,
+        # ORB-SLAM's ORBvoc.txt, a DBoW2 .txt or a giga .npz (giga-vocab -L 6); null: giga's own 6-level tree
+        vocabulary: str | None = None,
+        fps: float = 10.0,  # the camera's frame rate, as ORB-SLAM3's settings give it (keyframe spacing)
+        pace: float = 1.0,  # each frame takes at least this fraction of the frame interval (1: real time; 0: no wait)
+        orb: OrbExtractor = OrbExtractor(),  # ORB-SLAM3's extractor (its KITTI settings)
+        keyframes: KeyframeSettings = KeyframeSettings(),  # giga's keyframes (for its map), as tracker=dfvo makes them
+        # a file for ORB-SLAM3's own console messages (null: discarded, not mixed into giga's output)
+        console_log: str | None = None,
+    ):
         if fps <= 0 or pace < 0:
             raise ValueError("tracker.fps must be > 0 and tracker.pace >= 0")
         _bindings()
