@@ -35,10 +35,11 @@ class Option:
     summary: str = ""
 
 
-def _distribution_of(target: str | None, provider: str) -> str:
-    """The distribution of the class, else of the plugin whose search path holds the file."""
+def _distribution_of(target: str | None, provider: str, packages: dict[str, list[str]]) -> str:
+    """The distribution of the class (``packages``: importlib's top-level package -> distributions),
+    else of the plugin whose search path holds the file."""
     if target:
-        dists = packages_distributions().get(target.split(".", 1)[0])
+        dists = packages.get(target.split(".", 1)[0])
         if dists:
             return dists[0]
     from giga.plugins.manager import load_plugins
@@ -74,6 +75,7 @@ def list_options() -> list[Option]:
     from giga.plugins.search_path import register_search_path
 
     register_search_path()
+    packages = packages_distributions()  # once: it reads every installed distribution's file list
     out = []
     GlobalHydra.instance().clear()
     with initialize(version_base="1.3", config_path=None):
@@ -85,6 +87,6 @@ def list_options() -> list[Option]:
                 target = node.get("_target_") if node is not None and group != "experiment" else None
                 provider = loaded.provider if loaded is not None else "?"
                 summary = _opening_comment(loaded.path, f"{group}/{name}.yaml") if loaded is not None else ""
-                out.append(Option(group, name, target, _distribution_of(target, provider), provider, summary))
+                out.append(Option(group, name, target, _distribution_of(target, provider, packages), provider, summary))
     GlobalHydra.instance().clear()
     return out
