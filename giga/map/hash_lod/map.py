@@ -12,10 +12,11 @@ anchor starts as the reference's: zero offsets and feature, the voxel size as it
 made it (``giga.map.hash_lod.patches``; in their colours with ``decoder.base_color``), each about as wide
 as the gap between those pixels; the offset scale is then the spacing of the drawn points (the voxel
 size where that is larger), as Scaffold-GS sizes anchors by their neighbours' distance. With
-``insertion.coverage_alpha`` > 0 a keyframe adds points only where the
-map, rendered from it, is thinner than that alpha or lies more than ``COVERAGE_DEPTH`` behind the
-point (MonoGS's silhouette rule): the paper adds every new voxel, and since a voxel is finer than
-the drawn points' spacing, each keyframe would cover again what the map already draws. The render
+``insertion.coverage_alpha`` > 0 a keyframe adds points only where the map, rendered from it, is
+thinner than that alpha or lies behind the point (MonoGS's silhouette rule): the paper adds every
+new voxel, and since a voxel is finer than the drawn points' spacing, each keyframe would cover
+again what the map already draws. Both choices, and the points a keyframe proposes, are the
+insertion strategy's (``giga.map.hash_lod.insertion``). The render
 uses the renderer of the last ``optimize`` call (the interface's ``insert`` takes none).
 Appearance embeddings and exposures are rows per keyframe, appended as keyframes arrive, so there is
 no fixed-size table to overflow on long sequences.
@@ -52,14 +53,12 @@ from giga.device import resolve_device
 from giga.errors import ComponentUnavailable, ConfigError
 from giga.interfaces import Renderer
 from giga.map.base import SplatMap
-from giga.map.expansion import Points, keyframe_points
 from giga.map.fitting import Decoded
 from giga.map.frustum import frustum_visible
 from giga.map.hash_lod.decoders import AnchorDecoder, DecoderSettings
-from giga.map.hash_lod.insertion import Insertion, level_of_points
+from giga.map.hash_lod.insertion import AnchorStart, Insertion, level_of_points
 from giga.map.hash_lod.lod import LevelsOfDetail, lod_mask
 from giga.map.hash_lod.pages import AnchorPages, Paging
-from giga.map.hash_lod.patches import pixel_patches
 from giga.map.hash_lod.spatial_hash import VoxelHashTable
 from giga.map.losses import LossWeights
 from giga.map.ply import load_ply
@@ -72,7 +71,6 @@ log = logging.getLogger("giga")
 
 __all__ = ["HashLoDMap", "load_ply"]
 
-COVERAGE_DEPTH = 0.2  # a point this much (relative) in front of the rendered surface is new
 # Pages: anchors leave beyond pages.distance, one page per cell of that width, and a page comes back
 # when a camera is within half of it of one of its points: what just left does not come straight back.
 PAGE_CELL, PAGE_BACK = 1.0, 0.5
@@ -173,13 +171,14 @@ class HashLoDMap(SplatMap):
         self.keyframes.register(keyframe)
         self._fit_budget(keyframe.pose[None, :3, 3])
         ins = self.insertion
-        points = keyframe_points(keyframe, self.render_width, ins.pixel_subsample, self.seed, ins.sky_distance,
-                                 ins.fill_landmarks)
+        points = ins.propose(keyframe, self.render_width, self.seed)
         if points is None:
             return
         view = self._views.view(keyframe)
-        if ins.coverage_alpha > 0 and self._renderer is not None and len(self.positions):
-            points = points.take(self._uncovered(view, points))
+        if ins.tests_coverage and self._renderer is not None and len(self.positions):
+            with torch.no_grad():
+                out = self._renderer.render(self._decode_view(view).gaussians, view.camera)
+            points = points.take(ins.uncovered(points, out.alpha.cpu().numpy(), out.depth.cpu().numpy()))
         image = view.image.cpu().numpy() if ins.patch_offsets else None  # the patches' colours
         distance = np.linalg.norm(points.world - keyframe.pose[:3, 3], axis=1)
         for level, take in enumerate(level_of_points(distance, np.asarray(self.bands), self.band_slack)):
@@ -189,50 +188,19 @@ class HashLoDMap(SplatMap):
                 continue
             _, is_new = self._tables[level].insert(coords)
             new, centres = np.flatnonzero(take)[is_new], (coords[is_new] + 0.5) * eps
-            if not len(new):
-                continue
-            if ins.patch_offsets:
-                self._add_patch_anchors(points, new, centres, level, keyframe, image)
-            else:
-                self._add_anchors(centres, level, keyframe.id)
+            if len(new):
+                start = ins.start(points, new, centres, eps, self.k, keyframe, image)
+                self._add_anchors(centres, level, keyframe.id, start)
 
-    def _uncovered(self, view: View, points: Points) -> np.ndarray:
-        """[N] bool: the map renders ``points``' pixels thinner than ``insertion.coverage_alpha``, or farther than
-        the point by more than ``COVERAGE_DEPTH`` (something new in front of it)."""
-        with torch.no_grad():
-            out = self._renderer.render(self._decode_view(view).gaussians, view.camera)
-        u, v = points.pixels[:, 0], points.pixels[:, 1]
-        alpha = out.alpha.cpu().numpy()[v, u]
-        seen = out.depth.cpu().numpy()[v, u] / np.maximum(alpha, 1e-6)
-        return (alpha < self.insertion.coverage_alpha) | (points.depth < (1.0 - COVERAGE_DEPTH) * seen)
-
-    def _add_patch_anchors(self, points: Points, new: np.ndarray, centres: np.ndarray, level: int,
-                           keyframe: Keyframe, image: np.ndarray) -> None:
-        """Anchors at ``centres`` [n, 3] of ``level`` made by ``points`` rows ``new`` [n], their
-        Gaussians on the pixel patches around those points."""
-        K, spacing = points.intrinsics, points.spacing[new]
-        footprint = points.depth[new] / (0.5 * (K.fx + K.fy))  # metres per pixel
-        # pixels between a patch's cells: patches twice the area a point is drawn for, so that the
-        # jitter of the stratified draw leaves no holes between them
-        gap = np.maximum(spacing / footprint * np.sqrt(2.0 / self.k), 1.0)
-        world, colors = pixel_patches(points.pixels[new], points.depth[new], points.depth_map, image, K,
-                                      keyframe.pose, self.k, gap)
-        offset_scale = np.maximum(spacing, self.voxel_sizes[level])
-        # decoded scale = exp(scaling[3:]) * sigmoid(~0): 0.6 of a gap, neighbours overlap a little
-        log_scale = np.log(np.stack([offset_scale, 1.2 * gap * footprint], axis=1)).repeat(3, axis=1)
-        offsets = (world - centres[:, None]) / offset_scale[:, None, None]
-        self._add_anchors(centres, level, keyframe.id, log_scale, offsets, colors)
-
-    def _add_anchors(self, centres: np.ndarray, level: int, keyframe_id: int, log_scale: np.ndarray | None = None,
-                     offsets: np.ndarray | None = None, colors: np.ndarray | None = None) -> None:
-        """Anchors at ``centres`` [n, 3] of ``level``: log scales [n, 6] (default: the voxel size),
-        offsets [n, k, 3] (default 0) and base colours [n, k, 3] in [0, 1] (default grey)."""
+    def _add_anchors(self, centres: np.ndarray, level: int, keyframe_id: int,
+                     start: AnchorStart = AnchorStart()) -> None:
+        """Anchors at ``centres`` [n, 3] of ``level``, started as ``start`` says (by default at the
+        voxel size, with zero offsets and grey base colours)."""
         n = len(centres)
         f32 = dict(dtype=torch.float32, device=self.device)
-        if log_scale is None:
-            log_scale = np.full((n, 6), np.log(self.voxel_sizes[level]))
-        offsets = np.zeros((n, self.k, 3)) if offsets is None else offsets
-        colors = np.full((n, self.k, 3), 0.5) if colors is None else colors
+        log_scale = np.full((n, 6), np.log(self.voxel_sizes[level])) if start.log_scale is None else start.log_scale
+        offsets = np.zeros((n, self.k, 3)) if start.offsets is None else start.offsets
+        colors = np.full((n, self.k, 3), 0.5) if start.colors is None else start.colors
         self.positions = torch.cat([self.positions, torch.as_tensor(centres, **f32)])
         self.levels = torch.cat([self.levels, torch.full((n,), level, dtype=torch.int64, device=self.device)])
         self.keyframe_ids = torch.cat([self.keyframe_ids,
