@@ -52,7 +52,7 @@ class MapWorker:
     def __init__(self, map: MapRepresentation, renderer: Renderer | None, asynchronous: bool = True,
                  max_behind: int = 2):
         if max_behind < 1:
-            raise ValueError(f"mapping.max_behind must be >= 1 keyframe, got {max_behind}")
+            raise ValueError(f"pipeline.map_max_behind must be >= 1 keyframe, got {max_behind}")
         self.map, self.renderer = map, renderer
         self._lock = threading.RLock()
         self._worker = BackgroundWorker(self._do, name="giga-map", max_pending=max_behind) if asynchronous else None

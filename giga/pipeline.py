@@ -41,7 +41,7 @@ from giga.geometry import inverse, is_finite_pose, pose_problem, project_to_se3,
 from giga.interfaces import INTERFACES, Backend, DepthModel, LoopDetector, MapRepresentation, Renderer, Tracker
 from giga.keyframe_store import KeyframeStore, OnDemand
 from giga.map_worker import Corrections, KeyframeWork, Mapped, MapWorker
-from giga.run_settings import MappingSettings
+from giga.run_settings import PipelineSettings
 from giga.types import Camera, Frame, Gaussians, Keyframe, LoopCandidate, PoseUpdates, TrackingContext, TrackResult
 
 log = logging.getLogger(__name__)
@@ -158,18 +158,18 @@ class Pipeline:
         self,
         components: Components,
         callbacks: Sequence[Callback] = (),
-        window_recent: int = MappingSettings.window_recent,
-        window_random: int = MappingSettings.window_random,
+        window_recent: int = PipelineSettings.window_recent,
+        window_random: int = PipelineSettings.window_random,
         seed: int = 0,
-        heldout_every: int = 0,
+        heldout_every: int = PipelineSettings.heldout_every,
         checkpoint: CheckpointPlan | None = None,
         map_asynchronous: bool = False,
-        map_max_behind: int = MappingSettings.max_behind,
+        map_max_behind: int = PipelineSettings.map_max_behind,
     ):
         if window_recent < 1 or window_random < 0:
-            raise ValueError("mapping.window_recent must be >= 1 and mapping.window_random >= 0")
+            raise ValueError("pipeline.window_recent must be >= 1 and pipeline.window_random >= 0")
         if heldout_every < 0:
-            raise ValueError("eval.heldout_every must be >= 0 (0 keeps no novel views)")
+            raise ValueError("pipeline.heldout_every must be >= 0 (0 keeps no novel views)")
         self.heldout_every = heldout_every
         self.c = components
         self.callbacks = list(callbacks)

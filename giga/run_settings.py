@@ -1,8 +1,10 @@
 """The run's own settings: every key of giga's primary config that no component takes.
 
+``RENAMED`` lists the keys that moved, so that a command written for an earlier giga is told where.
+
 Typed, with their defaults and what each means written once, here; ``register_run_schema`` stores
 ``GigaConfig`` in Hydra's ConfigStore as the schema ``conf/giga.yaml`` starts from, so a mistyped
-key or value (``eval.heldout_every=often``) is refused while composing, as a component's is
+key or value (``pipeline.heldout_every=often``) is refused while composing, as a component's is
 (``giga.schemas``). ``giga --cfg job`` prints them as a run composes them.
 """
 
@@ -12,18 +14,26 @@ from dataclasses import dataclass, field
 from typing import Any
 
 RUN_SCHEMA = "giga_schema"
+RENAMED = {  # old key -> new key
+    "mapping.window_recent": "pipeline.window_recent",
+    "mapping.window_random": "pipeline.window_random",
+    "mapping.asynchronous": "pipeline.map_asynchronous",
+    "mapping.max_behind": "pipeline.map_max_behind",
+    "eval.heldout_every": "pipeline.heldout_every",
+}
 
 
 @dataclass
-class MappingSettings:
-    """How the pipeline feeds the map (``mapping``)."""
+class PipelineSettings:
+    """What the pipeline does between its components (``pipeline``, ``giga.pipeline.Pipeline``'s settings)."""
 
-    window_recent: int = 4  # recent keyframes optimised with each new keyframe
+    window_recent: int = 4  # recent keyframes the map optimises with each new keyframe
     window_random: int = 2  # plus this many random past keyframes
+    heldout_every: int = 5  # every this many non-keyframes one is kept as a novel view (psnr_novel etc.); 0: none
     # the map on its own thread beside tracking: auto, where it runs on CUDA (on CPU cores a thread
     # does not pay); false: in the caller (reproducible with any tracker); true: always
-    asynchronous: Any = "auto"
-    max_behind: int = 2  # keyframes queued for the map before tracking waits for it
+    map_asynchronous: Any = "auto"
+    map_max_behind: int = 2  # keyframes queued for the map before tracking waits for it
 
 
 @dataclass
@@ -62,7 +72,6 @@ class EvalSettings:
     image_metrics: bool = True  # PSNR, SSIM (and LPIPS) of the map's renders against the frames
     lpips: bool = True  # LPIPS among the image metrics (AlexNet weights from the lpips package)
     render_width: int = 480  # views are rendered this wide and upsampled bicubically for the metrics (the paper's)
-    heldout_every: int = 5  # every this many non-keyframes one is kept as a novel view (psnr_novel etc.); 0: none
     max_lost_fraction: float = 0.5  # more frames lost than this share: status degraded, exit code 3
     # the paper's table this run reproduces (giga/eval/paper_tables.yaml): giga-report sets its figures beside ours
     paper_table: str | None = None
@@ -86,7 +95,7 @@ class GigaConfig:
     viewer: Any = None
     seed: int = 0  # of every random choice the run makes
     device: str = "auto"  # torch device of every network: auto (CUDA when present) | cpu | cuda:N
-    mapping: MappingSettings = field(default_factory=MappingSettings)  # how the pipeline feeds the map
+    pipeline: PipelineSettings = field(default_factory=PipelineSettings)  # the map's window, its thread, novel views
     # more callbacks beside logger and viewer, by name (giga/callbacks/configured.py):
     # +callbacks.NAME._target_=package.module.Class; callbacks.NAME=null turns one off
     callbacks: dict[str, Any] = field(default_factory=dict)

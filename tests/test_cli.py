@@ -112,13 +112,14 @@ def test_a_sweep_an_experiment_runs_as_a_multirun_is_left_to_hydra():
         (["tracker.no_such_key=1"], "no_such_key"),
         (["data=kitti", "data.root=/tmp", "depth=gt"], "sequences"),
         (["eval.max_lost_fraction=2"], "eval.max_lost_fraction"),
-        (["mapping.asynchronous=sometimes"], "mapping.asynchronous must be auto, true or false"),
-        (["mapping.max_behind=0"], "mapping.max_behind must be an integer >= 1"),
+        (["pipeline.map_asynchronous=sometimes"], "pipeline.map_asynchronous must be auto, true or false"),
+        (["pipeline.map_max_behind=0"], "pipeline.map_max_behind must be an integer >= 1"),
+        (["mapping.window_recent=3"], "mapping.window_recent is now pipeline.window_recent"),
         (["eval.alignment=sim4"], "eval.alignment must be one of sim3, se3, none, got 'sim4'"),
         (["map.iterations=abc"], "map.iterations must be an integer, got 'abc'"),
         (["tracker/features=sift", "tracker.features.max_keypoints=many"], "tracker.features.max_keypoints must be"),
         (["loop.asynchronous=sometimes"], "loop.asynchronous must be true or false, got 'sometimes'"),
-        (["eval.heldout_every=often"], "eval.heldout_every must be an integer, got 'often'"),
+        (["pipeline.heldout_every=often"], "pipeline.heldout_every must be an integer, got 'often'"),
     ],
 )
 def test_config_errors_are_one_clear_line(tmp_path, args, needle):

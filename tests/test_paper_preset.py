@@ -38,8 +38,8 @@ AUTHORS = {
     "map.lr.appearance": 0.05,
     "map.lr.exposure": 0.01,
     "map.pages.resident_anchors": None,  # every anchor in memory
-    "mapping.window_recent": 4,
-    "mapping.window_random": 2,
+    "pipeline.window_recent": 4,
+    "pipeline.window_random": 2,
 }
 
 #: What the CPU preset changes, each a named setting: the step budget and giga's additions.
@@ -70,7 +70,7 @@ def flat_value(value, key: str) -> dict:
 
 def test_the_paper_map_is_the_authors_key_by_key():
     cfg = composed("map=hash_lod", "map.cpu_fallback=null")
-    settings = {**flat(cfg.map, "map"), **flat(cfg.mapping, "mapping")}
+    settings = {**flat(cfg.map, "map"), **flat(cfg.pipeline, "pipeline")}
     assert {k: settings[k] for k in AUTHORS} == AUTHORS
 
 

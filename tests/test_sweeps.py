@@ -61,7 +61,7 @@ def test_jobs_in_parallel_share_one_feature_cache(tmp_path):
     sweep, cache = tmp_path / "sweep", tmp_path / "features"
     proc = run_cli("giga", "-m", "tracker=dfvo", "tracker/features=disk_lightglue", f"tracker.features.cache={cache}",
                    "depth=gt", *NO_MAP, "data.n_frames=8", "data.width=160", "data.height=48",
-                   "eval.heldout_every=5,6", "hydra/launcher=joblib", f"hydra.sweep.dir={sweep}", cwd=tmp_path)
+                   "pipeline.heldout_every=5,6", "hydra/launcher=joblib", f"hydra.sweep.dir={sweep}", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert len(list(cache.rglob("*.npz"))) == 8 and not list(cache.rglob("*.tmp"))
     assert (sweep / "0" / "trajectory.txt").read_text() == (sweep / "1" / "trajectory.txt").read_text()

@@ -29,7 +29,7 @@ map:
   render_width: 320
   refine_iterations: 0
 
-mapping:
+pipeline:
   window_recent: 2
   window_random: 0
 

@@ -1,7 +1,7 @@
 """The map beside tracking, quiet and beside a competing process: the no-argument run, end to end.
 
 Runs ``giga`` (the no-argument run, or the overrides given) in fresh processes, one after another:
-the map in the caller (``mapping.asynchronous=false``, the baseline), the map on its own thread
+the map in the caller (``pipeline.map_asynchronous=false``, the baseline), the map on its own thread
 (``true``), and each beside one busy-looping process (another job on the same cores). Printed per
 run: wall and CPU seconds of giga's process (user + system; the competing process not counted),
 the stages from metrics.json, how long the map took to catch up after the last frame, how long the
@@ -25,10 +25,10 @@ from pathlib import Path
 from _common import report
 
 RUNS = {  # name: (overrides, with a competing process)
-    "inline": (["mapping.asynchronous=false"], False),
-    "threaded": (["mapping.asynchronous=true"], False),
-    "inline_contended": (["mapping.asynchronous=false"], True),
-    "threaded_contended": (["mapping.asynchronous=true"], True),
+    "inline": (["pipeline.map_asynchronous=false"], False),
+    "threaded": (["pipeline.map_asynchronous=true"], False),
+    "inline_contended": (["pipeline.map_asynchronous=false"], True),
+    "threaded_contended": (["pipeline.map_asynchronous=true"], True),
 }
 RATIOS = {  # name: (numerator run, denominator run, figure)
     "inline_over_threaded_wall": ("inline", "threaded", "wall_s"),

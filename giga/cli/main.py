@@ -127,9 +127,10 @@ def run(cfg: DictConfig) -> dict:
             callbacks.append(KeyframeImageCallback(run_dir))
         sweep = Path(hydra_cfg.sweep.dir).name if hydra_cfg.mode == RunMode.MULTIRUN else None  # its jobs: one group
         callbacks += configured_callbacks(cfg, run_dir, _plain_config(cfg), sweep)
-        pipeline = Pipeline(components, callbacks, cfg.mapping.window_recent, cfg.mapping.window_random, cfg.seed,
-                            heldout_every=cfg.eval.heldout_every, checkpoint=plan,
-                            map_asynchronous=map_asynchronous, map_max_behind=cfg.mapping.max_behind)
+        settings = cfg.pipeline
+        pipeline = Pipeline(components, callbacks, settings.window_recent, settings.window_random, cfg.seed,
+                            heldout_every=settings.heldout_every, checkpoint=plan,
+                            map_asynchronous=map_asynchronous, map_max_behind=settings.map_max_behind)
         log.info("giga: %d frames of %s -> %s", len(dataset), choices.get("data"), run_dir)
         if resume is not None:
             log.info("resuming from %s: frames %d-%d are done", run_dir / CHECKPOINT, 0, resume["next_index"] - 1)
@@ -208,19 +209,20 @@ def _checkpoint_plan(cfg: DictConfig, run_dir: Path):
 
 
 def _map_asynchronous(cfg: DictConfig) -> bool:
-    """``mapping.asynchronous``: ``auto`` puts the map on its own thread only where its work runs on
+    """``pipeline.map_asynchronous``: ``auto`` puts the map on its own thread only where its work runs on
     a GPU. On CPU cores that tracking already keeps busy a second thread only time-slices them
     (docs/benchmarks.md, "Mapping beside tracking")."""
     from giga.device import resolve_device
     from giga.errors import ConfigError
 
-    value, behind = cfg.mapping.asynchronous, cfg.mapping.max_behind
+    value, behind = cfg.pipeline.map_asynchronous, cfg.pipeline.map_max_behind
     if behind < 1:
-        raise ConfigError(f"mapping.max_behind must be an integer >= 1 (keyframes queued for the map), got {behind!r}")
+        raise ConfigError(f"pipeline.map_max_behind must be an integer >= 1 (keyframes queued for the map), "
+                          f"got {behind!r}")
     if isinstance(value, bool):
         return value
     if value != "auto":
-        raise ConfigError(f"mapping.asynchronous must be auto, true or false, got {value!r}")
+        raise ConfigError(f"pipeline.map_asynchronous must be auto, true or false, got {value!r}")
     return resolve_device(cfg.device).type == "cuda"
 
 

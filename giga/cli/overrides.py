@@ -74,6 +74,10 @@ def _unknown_key(message: str, overrides: list[str]) -> str:
     if found is None:
         return message.splitlines()[0]
     key = found[1]
+    from giga.run_settings import RENAMED
+
+    if key in RENAMED:
+        return f"{key} is now {RENAMED[key]} (giga renamed it): write {RENAMED[key]}=..."
     parent, _, leaf = key.rpartition(".")
     from omegaconf import OmegaConf
 
