@@ -10,7 +10,6 @@ value, from the YAML, an experiment or the command line, against it while compos
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import enum
 import inspect
@@ -130,17 +129,13 @@ def _group_schema(group: type) -> type:
 
 
 def _field(default: Any) -> Any:
-    if dataclasses.is_dataclass(default):
-        schema = _group_schema(type(default))
-        values = {f.name: _plain(getattr(default, f.name)) for f in dataclasses.fields(default)}
-        return dataclasses.field(default_factory=lambda: schema(**copy.deepcopy(values)))
-    if isinstance(default, (list, tuple, dict)):
-        plain = _plain(default)
-        return dataclasses.field(default_factory=lambda: copy.deepcopy(plain))
+    if dataclasses.is_dataclass(default) or isinstance(default, (list, tuple, dict)):
+        return dataclasses.field(default_factory=lambda: _plain(default))  # a new container per instance
     return dataclasses.field(default=default)
 
 
 def _plain(value: Any) -> Any:
+    """``value`` with its settings groups as their schemas and tuples as lists, in new containers."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return _group_schema(type(value))(**{f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)})
     if isinstance(value, (list, tuple)):
