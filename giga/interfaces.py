@@ -76,7 +76,7 @@ class Tracker(Component, ABC):
         """Pose of ``frame`` (world_T_cam) given its depth and the orchestrator's past poses.
 
         Must never return a non-finite pose: when tracking fails, return a prediction with
-        ``tracking_lost=True``.
+        ``tracking_lost=True``. Earlier frames it has re-estimated go in ``TrackResult.revised``.
         """
 
 

@@ -13,7 +13,8 @@
     every ``checkpoint.every_keyframes`` keyframes: the state of the run and of every component on disk
 
 The pipeline owns the keyframes and the poses. A frame's pose is stored relative to its reference
-keyframe, so when the backend moves keyframes every frame follows its own. Components never see
+keyframe, so when the backend moves keyframes every frame follows its own; earlier frames a tracker
+re-estimates (``TrackResult.revised``) are re-placed, their keyframes as a backend moves them. Components never see
 each other. A pose the tracker gets wrong (non-finite, or a rotation that is not one) is replaced by
 a constant-velocity prediction and the frame flagged lost; a failure mid-sequence stops the loop but
 returns what was computed, for the caller to write out. A run continued from a checkpoint
@@ -28,7 +29,7 @@ import random
 import sys
 import time
 import traceback
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -250,6 +251,7 @@ class Pipeline:
             track = replace(track, pose=project_to_se3(track.pose))
         else:
             track = self._predicted(track, problem, frame, result)
+        self._revise(track.revised, result)
         is_keyframe = track.is_keyframe or not result.keyframes
         if is_keyframe:
             kf = Keyframe(id=len(result.keyframes), frame=frame, pose=track.pose, depth=depth, track=track)
@@ -300,6 +302,38 @@ class Pipeline:
             result.frames[i] = replace(record, ref_T_cam=ref_T_cam, diagnostics={**record.diagnostics,
                                                                                   "bridged": True})
         self._emit("on_frames_revised", result, result.frames[start + 1:end])
+
+    def _revise(self, revised: Mapping[int, np.ndarray], result: RunResult) -> None:
+        """Earlier frames the tracker re-estimated (``TrackResult.revised``, its smoother). A keyframe
+        moves as a backend's correction moves it, the map and the frames stored relative to it
+        following, unless a backend owns the keyframes' poses; every other frame moves on its own."""
+        if not revised:
+            return
+        bad = [i for i, pose in revised.items() if pose_problem(pose) is not None]
+        if bad:
+            log.warning("%s revised frame(s) %s to invalid poses: revision dropped", self.c.tracker.describe(), bad[:5])
+            return
+        where, oldest = {}, min(revised)  # frame index -> position in result.frames, searched from the newest
+        for k in range(len(result.frames) - 1, -1, -1):
+            if len(where) == len(revised) or result.frames[k].index < oldest:
+                break
+            if result.frames[k].index in revised:
+                where[result.frames[k].index] = k
+        keyframes = {result.frames[k].keyframe_id: revised[i] for i, k in where.items() if result.frames[k].is_keyframe}
+        if keyframes and self.c.backend is None:
+            ids = tuple(sorted(keyframes))
+            self._apply(PoseUpdates(ids, np.stack([result.keyframes.pose(i) for i in ids]),
+                                    np.stack([keyframes[i] for i in ids])), result)
+        records = []
+        for i, k in sorted(where.items()):
+            record = result.frames[k]
+            if not record.is_keyframe:
+                ref_T_cam = inverse(result.keyframes.pose(record.keyframe_id)) @ revised[i]
+                result.frames[k] = record = replace(record, ref_T_cam=ref_T_cam)
+            if not record.is_keyframe or self.c.backend is None:
+                records.append(record)
+        if records:
+            self._emit("on_frames_revised", result, records)
 
     def _predicted(self, track: TrackResult, problem: str, frame: Frame, result: RunResult) -> TrackResult:
         """The tracker's answer with its unusable pose replaced by a prediction, flagged lost.

@@ -135,6 +135,8 @@ class TrackResult:
     tracking_lost: bool = False
     landmarks: np.ndarray | None = None  # [N, 3] triangulated points in this camera's frame
     diagnostics: Mapping[str, Any] = field(default_factory=dict)  # matches, inliers, model, ...
+    # world_T_cam of earlier frames the tracker re-estimated (frame index -> [4, 4]), e.g. by smoothing
+    revised: Mapping[int, np.ndarray] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,13 @@
-"""The orchestrator's bookkeeping: keyframes, pose updates, failures mid-sequence."""
+"""The orchestrator's bookkeeping: keyframes, pose updates, revisions, failures mid-sequence."""
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from giga.callbacks.base import Callback
+from giga.callbacks.journal import JournalCallback
+from giga.eval.journal import read_journal
 from giga.geometry import is_valid_pose, make_pose
 from giga.interfaces import Backend, Tracker
 from giga.pipeline import Components, Pipeline
@@ -190,3 +195,74 @@ def test_stage_times_account_for_the_run():
     result = Pipeline(Components(tracker=tracker, backend=ShiftSecondKeyframe())).run(frames)
     assert set(result.stage_s) == {"reading", "depth", "tracking", "backend"}
     assert all(s >= 0 for s in result.stage_s.values()) and sum(result.stage_s.values()) <= result.wall_s
+
+
+class RevisingTracker(GroundTruthTracker):
+    """The ground truth 1 m off sideways before frame ``at``; at ``at`` it revises the frames before
+    to the ground truth (``bad``: to a broken pose), as the dfvo smoother revises frames after the fact."""
+
+    def __init__(self, at: int, bad: bool = False):
+        super().__init__(min_translation_m=0, min_rotation_deg=0, max_interval=4)
+        self.at, self.bad, self.truth = at, bad, {}
+
+    def track(self, frame, depth, context):
+        result = super().track(frame, depth, context)
+        self.truth[frame.index] = frame.gt_pose
+        if frame.index < self.at:
+            return replace(result, pose=make_pose(np.eye(3), [1.0, 0.0, 0.0]) @ frame.gt_pose)
+        if frame.index == self.at:
+            revised = {i: (np.full((4, 4), np.nan) if self.bad else T) for i, T in self.truth.items() if i < self.at}
+            return replace(result, revised=revised)
+        return result
+
+
+class Revisions(Callback):
+    def __init__(self):
+        self.frames, self.keyframes = [], []
+
+    def on_frames_revised(self, result, records):
+        self.frames += [r.index for r in records]
+
+    def on_pose_updates(self, result, updates):
+        self.keyframes += list(updates.keyframe_ids)
+
+
+def test_tracker_revisions_move_earlier_frames_and_keyframes(tmp_path):
+    frames = straight_drive(12)
+    seen = Revisions()
+    pipeline = Pipeline(Components(tracker=RevisingTracker(at=6)), callbacks=[seen, JournalCallback(tmp_path)])
+    result = pipeline.run(frames)
+    np.testing.assert_allclose(result.poses(), np.stack([f.gt_pose for f in frames]), atol=1e-12)
+    assert seen.frames == [0, 1, 2, 3, 4, 5] and seen.keyframes == [0, 1]  # keyframes at frames 0 and 4
+    np.testing.assert_allclose(read_journal(tmp_path).poses, result.poses(), atol=1e-12)  # the journal follows
+
+
+class Silent(Backend):
+    """A backend that never changes a pose: it owns the keyframes' poses all the same."""
+
+    def add_keyframe(self, keyframe):
+        pass
+
+    def add_loop(self, candidate):
+        pass
+
+    def optimize(self):
+        return None
+
+
+def test_with_a_backend_tracker_revisions_leave_the_keyframes_to_it():
+    frames = straight_drive(12)
+    seen = Revisions()
+    result = Pipeline(Components(tracker=RevisingTracker(at=6), backend=Silent()), callbacks=[seen]).run(frames)
+    x = result.poses()[:, 0, 3]
+    np.testing.assert_allclose(x[[0, 4]], 1.0)  # the keyframes stay where the backend has them
+    np.testing.assert_allclose(x[[1, 2, 3, 5, 6, 7, 8, 9, 10, 11]], 0.0, atol=1e-12)
+    assert seen.frames == [1, 2, 3, 5] and seen.keyframes == []
+
+
+def test_a_broken_revision_is_dropped(caplog):
+    frames = straight_drive(12)
+    with caplog.at_level("WARNING", logger="giga.pipeline"):
+        result = Pipeline(Components(tracker=RevisingTracker(at=6, bad=True))).run(frames)
+    assert result.completed and "revision dropped" in caplog.text
+    np.testing.assert_allclose(result.poses()[:6, 0, 3], 1.0)

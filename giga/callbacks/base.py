@@ -20,7 +20,8 @@ class Callback:
     def on_frame(self, result, record) -> None: ...
 
     def on_frames_revised(self, result, records) -> None:
-        """Earlier ``records`` replaced (lost frames re-placed once tracking returned)."""
+        """Earlier ``records`` replaced (lost frames re-placed once tracking returned, frames the
+        tracker revised)."""
 
     def on_keyframe(self, result, keyframe) -> None: ...
 

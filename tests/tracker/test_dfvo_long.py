@@ -207,8 +207,8 @@ def test_walking_speed_at_30_frames_per_second():
     percent = 100 * run.ate() / run.path_m()
     print(f"walk: ATE {percent:.2f} % of the {run.path_m():.1f} m path, {run.predicted.sum()} predicted")
     assert run.predicted.sum() <= 10
-    # measured 0.72 (2.1 with the decomposition chosen on near points and the window held to one frame)
-    assert percent < 1.2
+    # measured 0.30 (0.71 without the smoother of the frames between window keyframes)
+    assert percent < 0.5
 
 
 def test_derived_sequences_follow_the_images():

@@ -28,4 +28,5 @@ class DFVODiagnostics(Diagnostics):
     window_error_px: float | None = None  # median reprojection error after it,
     window_shift: float | None = None  # how far it moved the keyframe (tracker units)
     window_rejected: bool | None = None  # True: the adjustment contradicted the tracker's motion, not taken
+    smoothed: int | None = None  # earlier frames the smoother re-estimated after the window's adjustment
     focal_scale: float | None = None  # the window's focal length over the calibration's

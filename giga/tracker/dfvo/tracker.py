@@ -23,7 +23,9 @@ Without a depth model, at each keyframe whose motion was measured, the window (`
 bundle-adjusts the recent keyframes and the tracks they share, refining the new keyframe's pose and its structure: the
 monocular scale is then carried by points seen from many viewpoints, not re-estimated pair by pair.
 The window refines the focal length as well (``window.focal_sigma``), and every later view uses
-the refined one: a calibration a percent off makes each turn add scale.
+the refined one: a calibration a percent off makes each turn add scale. After each adjustment the
+frames among the window's keyframes are smoothed (``smoother``: their matches to the refined
+tracks and a constant-velocity prior, ``window.smoothing``) and returned as ``TrackResult.revised``.
 
 The figures of each frame (frames.jsonl's tracker columns) are ``DFVODiagnostics``.
 
@@ -93,6 +95,7 @@ class _View:
     points: np.ndarray  # [N, 3] structure in this camera's frame (tracker units), nan = unknown
     weights: np.ndarray  # [N] confidence of each point: summed squared parallax (rad^2), 0 = unknown
     track_ids: np.ndarray  # [N] int64: the track each keypoint continues, -1 = none yet
+    index: int  # the frame's index in the sequence
 
 
 @dataclass(frozen=True)
@@ -112,7 +115,7 @@ class DFVOTracker(Tracker, Stateful):
     """
 
     STATE = ("_ref", "_odom_ref", "_odom_prev", "_since_ref", "_velocity", "_speeds", "_scaled", "_lost", "_refine",
-             "_next_track", "_window_parallax", "_focal", "gate", "window")
+             "_next_track", "_window_parallax", "_focal", "gate", "window", "smoother")
 
     def __init__(
         self,
@@ -160,6 +163,7 @@ class DFVOTracker(Tracker, Stateful):
         self.gate = settings(KeyframeSettings, keyframes, "tracker.keyframes").gate()
         window_settings = settings(WindowSettings, window, "tracker.window")
         self.window, self.window_parallax_px = window_settings.window(), window_settings.parallax_px
+        self.smoother = window_settings.smoother()
         self._reset()
 
     def describe(self) -> str:
@@ -182,6 +186,7 @@ class DFVOTracker(Tracker, Stateful):
         self._window_parallax = np.inf  # parallax since the window's newest keyframe (px)
         self._focal = 1.0  # multiplier of the calibration's focal lengths (the window refines it)
         self.window.reset()
+        self.smoother.reset()
 
     # -- per frame ---------------------------------------------------------------------------
     def track(self, frame: Frame, depth: DepthPrediction | None, context: TrackingContext) -> TrackResult:
@@ -222,6 +227,8 @@ class DFVOTracker(Tracker, Stateful):
         is_keyframe = self.gate.is_keyframe(flow, pose, context.keyframe_pose, since)
         if is_keyframe:
             self.gate.reset(view.gray, view.keypoints, view.features.scores)
+        self._smooth_later(view, odom, anchor=motion.model == "stationary")
+        revised = {}
         if motion.structure is not None and view.depth is None:
             # Monocular only: with a depth model the scale is measured at every frame (and the window
             # made the street with exact depth worse, docs/benchmarks.md). Window keyframes are spaced
@@ -230,33 +237,42 @@ class DFVOTracker(Tracker, Stateful):
             self._window_parallax += diag.parallax_px or 0.0
             if self._window_parallax >= self.window_parallax_px:
                 self._window_parallax = 0.0
-                odom = self._adjust(view, odom, diag)
+                odom, revised = self._adjust(view, odom, diag)
                 landmarks = view.points
         self._remember_speed(odom, motion.model)
         diag.predicted = motion.model == "predicted"
         diag.model, diag.n_inliers, diag.scale = motion.model, motion.n_inliers, motion.scale
         diag.flow_px = flow if np.isfinite(flow) else None
-        return self._result(previous, odom, is_keyframe, landmarks, diag, start)
+        return self._result(previous, odom, is_keyframe, landmarks, diag, start, revised=revised)
+
+    def _smooth_later(self, view: _View, odom: np.ndarray, anchor: bool = False, lost: bool = False) -> None:
+        """Keep the frame for the smoother: its pose and its matches to tracks (none when lost, none
+        needed by an anchor, which stays where it is)."""
+        tracked = (view.track_ids >= 0) & (not lost) & (not anchor)
+        self.smoother.add(view.index, odom, view.keypoints[tracked], view.track_ids[tracked], anchor)
 
     def _start(self, view: _View, odom: np.ndarray) -> None:
         view.track_ids = self._new_tracks(len(view.keypoints))
         self._ref, self._odom_ref, self._since_ref = view, odom, 0
         self._window_parallax = np.inf
         self.window.reset()
+        self.smoother.reset()
 
     def _new_tracks(self, n: int) -> np.ndarray:
         ids = np.arange(self._next_track, self._next_track + n, dtype=np.int64)
         self._next_track += n
         return ids
 
-    def _adjust(self, view: _View, odom: np.ndarray, diag: DFVODiagnostics) -> np.ndarray:
-        """Bundle-adjust the window with this new keyframe; its refined odometry pose."""
-        update = self.window.add(odom, view.keypoints, view.track_ids, view.points, view.calibration, self._focal)
+    def _adjust(self, view: _View, odom: np.ndarray, diag: DFVODiagnostics) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+        """Bundle-adjust the window with this new keyframe, then smooth the frames among the window's
+        keyframes: its refined odometry pose, and the earlier frames' (frame index -> odom_T_cam)."""
+        update = self.window.add(odom, view.keypoints, view.track_ids, view.points, view.calibration, self._focal,
+                                 view.index)
         if update is None:
-            return odom
+            return odom, {}
         if not update.accepted:
             diag.window_rejected = True
-            return odom
+            return odom, {}
         view.points = update.points
         view.weights = np.where(np.isfinite(view.points[:, 0]), view.weights, 0.0)
         self._odom_ref = update.odom_T_cam
@@ -264,7 +280,12 @@ class DFVOTracker(Tracker, Stateful):
             self._focal = diag.focal_scale = update.focal
         diag.window_points, diag.window_outliers = update.n_points, update.n_outliers
         diag.window_error_px, diag.window_shift = update.error_px, update.shift
-        return update.odom_T_cam
+        K = view.calibration.copy()
+        K[:2, :2] *= self._focal
+        revised = self.smoother.smooth(self.window.keyframe_poses(), *self.window.tracks(), K)
+        revised.pop(view.index, None)  # this frame's pose is the answer itself
+        diag.smoothed = len(revised) or None
+        return update.odom_T_cam, revised
 
     def _remember_speed(self, odom: np.ndarray, model: str) -> None:
         """Velocity for predictions; measured speeds (not guesses, not standing still) for the jump check."""
@@ -290,18 +311,21 @@ class DFVOTracker(Tracker, Stateful):
             self._start(view, odom)  # re-initialise here (the last speed sets the monocular unit)
             self._scaled = view.depth is not None
         diag.model, diag.reason, diag.predicted = "lost", reason, True
+        self._smooth_later(view, odom, lost=True)
         return self._result(previous, odom, False, None, diag, start, lost=True)
 
-    def _result(self, previous, odom, is_keyframe, points, diag, start, lost=False) -> TrackResult:
+    def _result(self, previous, odom, is_keyframe, points, diag, start, lost=False, revised=None) -> TrackResult:
         # Re-orthonormalised at every frame: composing poses with their inverses doubles a rotation's
         # departure from orthonormality each time, so rounding errors would grow without bound.
         odom = project_to_se3(odom)
-        pose = project_to_se3(previous @ inverse(self._odom_prev) @ odom)
+        world_T_odom = previous @ inverse(self._odom_prev)
+        pose = project_to_se3(world_T_odom @ odom)
         self._odom_prev = odom
         landmarks = None if points is None else points[np.isfinite(points[:, 0])].astype(np.float32)
+        earlier = {i: project_to_se3(world_T_odom @ T) for i, T in (revised or {}).items()}
         diag.ms = 1000.0 * (time.perf_counter() - start)
         return TrackResult(pose=np.asarray(pose, np.float64), is_keyframe=is_keyframe, tracking_lost=lost,
-                           landmarks=landmarks, diagnostics=diag.as_row())
+                           landmarks=landmarks, diagnostics=diag.as_row(), revised=earlier)
 
     # -- one view ----------------------------------------------------------------------------
     def _observe(self, frame: Frame, depth: DepthPrediction | None) -> _View:
@@ -318,7 +342,7 @@ class DFVOTracker(Tracker, Stateful):
         K[0, 0] *= self._focal
         K[1, 1] *= self._focal
         return _View(features, keypoints, to_gray(frame.image), prior, K, calibration, np.full((n, 3), np.nan),
-                     np.zeros(n), np.full(n, -1, np.int64))
+                     np.zeros(n), np.full(n, -1, np.int64), frame.index)
 
     # -- one pair ----------------------------------------------------------------------------
     def _estimate(self, ref: _View, cur: _View, diag: DFVODiagnostics) -> _Motion | Lost:
@@ -337,6 +361,8 @@ class DFVOTracker(Tracker, Stateful):
             diag.match_noise_px = noise if np.isfinite(noise) else None
         if self._refine:
             p_cur = cur.keypoints[matches[:, 1]] = refine_matches(ref.gray, cur.gray, p_ref, p_cur)
+        # the tracks the smoother follows (a view that becomes the reference gets its structure's instead)
+        cur.track_ids[matches[:, 1]] = ref.track_ids[matches[:, 0]]
 
         monocular = ref.depth is None and cur.depth is None
         sigma = self.two_view.gric_adaptive_sigma

@@ -18,11 +18,14 @@ import numpy as np
 from giga.checkpoint import Stateful
 from giga.geometry import inverse, transform_points
 from giga.tracker.dfvo.bundle import bundle_adjust
+from giga.tracker.dfvo.smoother import FrameSmoother
 
 #: An adjustment may move the new keyframe by at most this fraction of its baseline to the previous
 #: keyframe; further, it contradicts the tracker's motion and is not taken. (Not one frame's motion:
 #: at walking speed window keyframes are tens of frames apart.)
 MAX_SHIFT = 0.5
+#: Frames the smoother keeps at most (bounded memory when window keyframes are far apart: a long stop).
+SMOOTHED_FRAMES = 2000
 
 
 @dataclass(frozen=True)
@@ -40,15 +43,24 @@ class WindowSettings:
     # the focal length is refined with the window, under a prior of this relative standard deviation
     # around the calibration's (0: the calibration is trusted)
     focal_sigma: float = 0.1
+    # the frames between window keyframes are re-estimated after each adjustment under a
+    # constant-velocity prior: the standard deviation of the change of velocity per frame, relative
+    # to the speed (0: off, each frame keeps the pose its own pair gave)
+    smoothing: float = 0.1
 
     def __post_init__(self) -> None:
         if self.size and (self.fixed < 2 or self.size <= self.fixed):
             raise ValueError("window.fixed must be >= 2 (position, rotation and scale) and below window.size")
+        if not self.smoothing >= 0:
+            raise ValueError("window.smoothing must be >= 0 (0: off)")
         if not self.focal_sigma >= 0:
             raise ValueError("window.focal_sigma must be >= 0 (0: the calibration's focal length is trusted)")
 
     def window(self) -> KeyframeWindow:
         return KeyframeWindow(self)
+
+    def smoother(self) -> FrameSmoother:
+        return FrameSmoother(self.smoothing if self.size else 0.0, self.huber_px, SMOOTHED_FRAMES)
 
 
 @dataclass
@@ -56,6 +68,7 @@ class WindowKeyframe:
     odom_T_cam: np.ndarray  # [4, 4]
     keypoints: np.ndarray  # [N, 2] px
     track_ids: np.ndarray  # [N] int64, -1 = no track
+    index: int = -1  # the frame's index in the sequence
 
 
 @dataclass(frozen=True)
@@ -90,15 +103,23 @@ class KeyframeWindow(Stateful):
         self._ids = np.zeros(0, np.int64)  # refined tracks, sorted
         self._positions = np.zeros((0, 3))  # [T, 3] their odometry-frame positions
 
+    def keyframe_poses(self) -> dict[int, np.ndarray]:
+        """Frame index -> refined ``odom_T_cam`` of every keyframe in the window."""
+        return {kf.index: kf.odom_T_cam for kf in self._keyframes}
+
+    def tracks(self) -> tuple[np.ndarray, np.ndarray]:
+        """(track ids [T] sorted, odometry-frame positions [T, 3]) of the refined tracks."""
+        return self._ids, self._positions
+
     def add(self, odom_T_cam: np.ndarray, keypoints: np.ndarray, track_ids: np.ndarray, points: np.ndarray,
-            K: np.ndarray, focal: float = 1.0) -> WindowUpdate | None:
+            K: np.ndarray, focal: float = 1.0, index: int = -1) -> WindowUpdate | None:
         """Add a keyframe and adjust the window; None while too few keyframes are in it. An adjustment
         that contradicts the tracker's motion (``MAX_SHIFT``) or is non-finite is not taken, and the
         keyframe does not join. ``K`` is the calibration, ``focal`` the multiplier of its focal lengths
         the structure was made with."""
         if not self.enabled:
             return None
-        new = WindowKeyframe(odom_T_cam.copy(), keypoints, track_ids.copy())
+        new = WindowKeyframe(odom_T_cam.copy(), keypoints, track_ids.copy(), index)
         if len(self._keyframes) < self.fixed:
             self._keyframes.append(new)
             return None
