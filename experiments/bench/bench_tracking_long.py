@@ -6,15 +6,23 @@ six black frames (and three white after them), three dropped frames, an exposure
 reversal inserted at frame 25; the synthetic street at walking speed and 30 frames/s. Each line:
 ATE (Sim(3), over the real frames: an inserted blank frame has no true pose), lost / predicted
 frames, frames until re-acquisition, frames/s.
-The window's cost: SIFT on KITTI 07 with the bundle-adjustment window on and off, in the same run.
+The window's cost: SIFT on KITTI 07 with the bundle-adjustment window on, on without its smoother
+of the frames between window keyframes, and off, in the same run.
 
     python experiments/bench/bench_tracking_long.py [--only NAME ...] [--skip-disk] [--tracker JSON]
 
 ``--tracker '{"window": {"focal_sigma": 0}}'`` runs every scenario with those tracker settings
 (nested as in ``conf/tracker/dfvo.yaml``), to measure one option's effect against the defaults.
+The threads wait as in ``giga`` (``giga.device.IDLE_THREADS``); ``OPENBLAS_THREAD_TIMEOUT=28`` in
+the environment measures OpenBLAS's own default.
 """
 
+# ruff: noqa: E402 (the threading policy is set before numpy loads)
 from __future__ import annotations
+
+from giga.device import sleeping_idle_threads
+
+sleeping_idle_threads()
 
 import argparse
 import json
@@ -66,8 +74,8 @@ def scenarios(skip_disk: bool):
     yield "synthetic_walking", sift, sequences.renumber(walk, 1 / 30), {"path": True}
 
 
-def figures(name, make_features, frames, extra, tracker: dict, window_size=None) -> dict:
-    kw = {**tracker, "window": {**tracker.get("window", {}), **({} if window_size is None else {"size": window_size})}}
+def figures(name, make_features, frames, extra, tracker: dict, window=None) -> dict:
+    kw = {**tracker, "window": {**tracker.get("window", {}), **(window or {})}}
     run = run_tracker(DFVOTracker(make_features(), **kw), frames)
     out = {"frames": len(frames), "ate_m": round(run.ate(), 4), "n_lost": int(run.lost.sum()),
            "n_predicted": int(run.predicted.sum()), "all_finite": run.all_finite(),
@@ -98,9 +106,13 @@ def main() -> None:
     if not args.only or "window_cost" in args.only:
         k07 = kitti("07")
         on = figures("kitti07_sift_window_on", sift, k07, {}, args.tracker)
-        off = figures("kitti07_sift_window_off", sift, k07, {}, args.tracker, window_size=0)
-        results["window_cost"] = {"fps_on": on["fps"], "fps_off": off["fps"], "ratio": round(on["fps"] / off["fps"], 3),
-                                  "ate_on": on["ate_m"], "ate_off": off["ate_m"]}
+        unsmoothed = figures("kitti07_sift_window_on_smoothing_off", sift, k07, {}, args.tracker, {"smoothing": 0})
+        off = figures("kitti07_sift_window_off", sift, k07, {}, args.tracker, {"size": 0})
+        results["window_cost"] = {"fps_on": on["fps"], "fps_on_smoothing_off": unsmoothed["fps"], "fps_off": off["fps"],
+                                  "ratio": round(on["fps"] / off["fps"], 3),
+                                  "ratio_smoothing": round(on["fps"] / unsmoothed["fps"], 3),
+                                  "ate_on": on["ate_m"], "ate_on_smoothing_off": unsmoothed["ate_m"],
+                                  "ate_off": off["ate_m"]}
     results["tracker"], results["load_average"] = args.tracker, os.getloadavg()
     report("tracking_long", results)
 

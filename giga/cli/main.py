@@ -382,10 +382,10 @@ def _app(cfg: DictConfig) -> float | None:
 
 
 def main() -> None:
-    from giga.device import sleeping_openmp_threads
+    from giga.device import sleeping_idle_threads
     from giga.errors import GigaError
 
-    sleeping_openmp_threads()
+    sleeping_idle_threads()
     import hydra
 
     from giga.plugins.search_path import register_search_path

@@ -202,9 +202,9 @@ def run(args: argparse.Namespace) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     """Run giga-render with ``argv`` (default: the command line); 0 on success, 2 on a user error."""
-    from giga.device import sleeping_openmp_threads
+    from giga.device import sleeping_idle_threads
 
-    sleeping_openmp_threads()
+    sleeping_idle_threads()
     args = _parser().parse_args(argv)
     status, summary = run_tool("giga-render", run, args)
     if status:
