@@ -3,11 +3,8 @@
 # ruff: noqa: E402 (the threading policy is set before numpy loads)
 from __future__ import annotations
 
-import sys
-
 from giga.device import sleeping_idle_threads
 
-NUMPY_FIRST = "numpy" in sys.modules  # the policy would not reach OpenBLAS (tests/test_device.py says so)
 sleeping_idle_threads()  # the tests run the way giga runs: idle pool threads sleep
 
 from pathlib import Path

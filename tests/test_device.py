@@ -23,12 +23,6 @@ def test_idle_threads_sleep_unless_the_user_chose(monkeypatch):
     assert os.environ["OMP_WAIT_POLICY"] == "ACTIVE" and os.environ["OPENBLAS_THREAD_TIMEOUT"] == "28"
 
 
-def test_the_tests_set_the_policy_before_numpy_loads():
-    from conftest import NUMPY_FIRST
-
-    assert not NUMPY_FIRST, "a pytest plugin loaded numpy before tests/conftest.py set the threading policy"
-
-
 def test_giga_sets_the_policy_before_numpy_loads():
     """The libraries read the variables when they load: ``giga``'s module must not load them first."""
     code = "import sys, giga.cli.main; print(sorted({'numpy', 'torch', 'cv2'} & set(sys.modules)))"

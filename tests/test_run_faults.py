@@ -33,17 +33,18 @@ def start(args, cwd):
 def wait_for_frames(run_dir, n, proc, timeout=300):
     """Block until the journal holds ``n`` frames (the run is mid-sequence)."""
     deadline = time.monotonic() + timeout
-    journal = run_dir / "frames.jsonl"
     while time.monotonic() < deadline:
         assert proc.poll() is None, proc.communicate()[1][-3000:]
-        if journal.is_file() and journal.read_text().count("\n") >= n:
+        if (run_dir / "frames.jsonl").is_file() and journal_frames(run_dir) >= n:
             return
         time.sleep(0.1)
-    raise TimeoutError(f"{journal} did not reach {n} frames")
+    raise TimeoutError(f"{run_dir / 'frames.jsonl'} did not reach {n} frames")
 
 
 def journal_frames(run_dir) -> int:
-    return len({json.loads(line)["index"] for line in (run_dir / "frames.jsonl").read_text().splitlines()})
+    """Frames in the journal: distinct indices of its whole lines (a revised frame has several)."""
+    lines = (run_dir / "frames.jsonl").read_text().split("\n")[:-1]
+    return len({json.loads(line)["index"] for line in lines})
 
 
 def no_traceback(*texts):
