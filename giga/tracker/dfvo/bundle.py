@@ -49,7 +49,7 @@ def _project(cam_T_world, points, cam, pt, K, focal=1.0):
     return Xc, uv
 
 
-def _robust(residuals, in_front, huber_px):
+def robust(residuals, in_front, huber_px):
     """Huber weights [O] and the robust cost of residuals [O, 2]; observations behind a camera weigh 0."""
     err = np.linalg.norm(residuals, axis=1)
     w = np.where(err <= huber_px, 1.0, huber_px / np.maximum(err, 1e-12))
@@ -93,7 +93,7 @@ def bundle_adjust(
         r = uv - pixels
         in_front = (Xc[:, 2] > min_depth) & np.isfinite(r).all(axis=1)
         r = np.where(in_front[:, None], r, 0.0)
-        w, cost, err = _robust(r, in_front, huber_px)
+        w, cost, err = robust(r, in_front, huber_px)
         if refine_focal:
             cost += ((g - 1.0) / focal_sigma) ** 2
         return Xc, r, w, cost, np.where(in_front, err, np.inf)

@@ -26,7 +26,8 @@ from scipy.linalg import solveh_banded
 from scipy.spatial.transform import Rotation
 
 from giga.checkpoint import Stateful
-from giga.geometry import inverse, make_pose, se3_exp, se3_log
+from giga.geometry import hat, inverse, make_pose, se3_exp, se3_log
+from giga.tracker.dfvo.bundle import robust
 
 #: Gauss-Newton iterations per run of frames (the problem is nearly linear once started from the
 #: keyframes' corrections spread over the frames between them).
@@ -140,12 +141,12 @@ class FrameSmoother(Stateful):
                 keep[np.flatnonzero(keep)[~(err <= MAX_ERROR_PX)]] = False
             f, j = frame[keep], where[keep]
             Xc, z, front, r, err = _reproject(R[j], t[j], X[keep], uv[keep], K)
-            weight = np.where(front, np.where(err <= self.huber_px, 1.0, self.huber_px / np.maximum(err, 1e-12)), 0.0)
+            weight = robust(r, front, self.huber_px)[0]
             Jp = np.zeros((len(f), 2, 3))
             Jp[:, 0, 0], Jp[:, 0, 2] = K[0, 0] / z, -K[0, 0] * Xc[:, 0] / z**2
             Jp[:, 1, 1], Jp[:, 1, 2] = K[1, 1] / z, -K[1, 1] * Xc[:, 1] / z**2
             JR = Jp @ np.transpose(R[j], (0, 2, 1))
-            J = np.concatenate([-JR, JR @ hat_many(X[keep] - t[j])], axis=2)  # [O, 2, 6]
+            J = np.concatenate([-JR, JR @ hat(X[keep] - t[j])], axis=2)  # [O, 2, 6]
             WJt = np.transpose(J, (0, 2, 1)) * weight[:, None, None]  # [O, 6, 2]
             blocks = _per_frame(WJt @ J, f, n)
             grads = _per_frame((WJt @ r[:, :, None])[:, :, 0], f, n)
@@ -240,11 +241,3 @@ def _reproject(R, t, X, uv, K):
     r = np.stack([K[0, 0] * Xc[:, 0] / z + K[0, 2], K[1, 1] * Xc[:, 1] / z + K[1, 2]], 1) - uv
     return Xc, z, front, r, np.where(front, np.linalg.norm(r, axis=1), np.inf)
 
-
-def hat_many(v: np.ndarray) -> np.ndarray:
-    """[N, 3, 3] skew matrices of [N, 3] vectors."""
-    out = np.zeros((len(v), 3, 3))
-    out[:, 0, 1], out[:, 0, 2] = -v[:, 2], v[:, 1]
-    out[:, 1, 0], out[:, 1, 2] = v[:, 2], -v[:, 0]
-    out[:, 2, 0], out[:, 2, 1] = -v[:, 1], v[:, 0]
-    return out

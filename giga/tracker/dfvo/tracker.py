@@ -280,8 +280,7 @@ class DFVOTracker(Tracker, Stateful):
             self._focal = diag.focal_scale = update.focal
         diag.window_points, diag.window_outliers = update.n_points, update.n_outliers
         diag.window_error_px, diag.window_shift = update.error_px, update.shift
-        K = view.calibration.copy()
-        K[:2, :2] *= self._focal
+        K = self._focal_K(view.calibration)  # with the focal length this adjustment refined
         revised = self.smoother.smooth(self.window.keyframe_poses(), *self.window.tracks(), K)
         revised.pop(view.index, None)  # this frame's pose is the answer itself
         diag.smoothed = len(revised) or None
@@ -328,6 +327,13 @@ class DFVOTracker(Tracker, Stateful):
                            landmarks=landmarks, diagnostics=diag.as_row(), revised=earlier)
 
     # -- one view ----------------------------------------------------------------------------
+    def _focal_K(self, calibration: np.ndarray) -> np.ndarray:
+        """The calibration with the focal lengths the window has refined."""
+        K = calibration.copy()
+        K[0, 0] *= self._focal
+        K[1, 1] *= self._focal
+        return K
+
     def _observe(self, frame: Frame, depth: DepthPrediction | None) -> _View:
         features = self.features.extract(frame.image)
         prior = None
@@ -338,11 +344,8 @@ class DFVOTracker(Tracker, Stateful):
         keypoints = np.asarray(features.keypoints, np.float64).reshape(-1, 2)
         n = len(keypoints)
         calibration = frame.intrinsics.K
-        K = calibration.copy()
-        K[0, 0] *= self._focal
-        K[1, 1] *= self._focal
-        return _View(features, keypoints, to_gray(frame.image), prior, K, calibration, np.full((n, 3), np.nan),
-                     np.zeros(n), np.full(n, -1, np.int64), frame.index)
+        return _View(features, keypoints, to_gray(frame.image), prior, self._focal_K(calibration), calibration,
+                     np.full((n, 3), np.nan), np.zeros(n), np.full(n, -1, np.int64), frame.index)
 
     # -- one pair ----------------------------------------------------------------------------
     def _estimate(self, ref: _View, cur: _View, diag: DFVODiagnostics) -> _Motion | Lost:
