@@ -25,7 +25,6 @@ from giga.tracker.dfvo.two_view import estimate_two_view, homography_residuals, 
 from giga.tracker.features.opencv import SIFTFeatures
 from giga.types import DepthPrediction, TrackingContext
 
-CONF = Path(__file__).resolve().parents[2] / "conf"
 K_KITTI = np.array([[707.09, 0.0, 601.89], [0.0, 707.09, 183.11], [0.0, 0.0, 1.0]])
 W, H = 1226, 370
 
@@ -240,11 +239,11 @@ def test_fault_injection_on_real_kitti_frames(kitti_frames):
 
 # -- config and accuracy through the command line ------------------------------------------------
 def test_config_names_every_argument_with_its_default():
-    from hydra import compose, initialize_config_dir
     from hydra.utils import instantiate
 
-    with initialize_config_dir(str(CONF), version_base=None):
-        cfg = compose("giga", overrides=["tracker=dfvo", "tracker/features=sift"])
+    from giga.testing.configs import composed
+
+    cfg = composed("tracker=dfvo", "tracker/features=sift")
     params = inspect.signature(DFVOTracker).parameters
     assert set(cfg.tracker) - {"_target_"} == set(params)
     for name, p in params.items():
